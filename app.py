@@ -5,6 +5,7 @@ streamlit run app.py
 
 import streamlit as st
 
+from ddpg_core.ui.entry import freeze_after_first_run
 from ddpg_core.ui.lessons import LESSONS
 
 st.set_page_config(page_title="DDPG Lab", page_icon=":material/rocket_launch:", layout="wide")
@@ -12,4 +13,6 @@ pages = [
     st.Page(lesson.path, title=lesson.title, icon=lesson.icon, default=i == 0)
     for i, lesson in enumerate(LESSONS)
 ]
-st.navigation(pages).run()
+page = st.navigation(pages)
+page.run()
+freeze_after_first_run(page.url_path)

@@ -2,8 +2,8 @@
 
     python assets/make_checkpoints.py
 
-Trains DDPG's fast preset on Pendulum-v1 headless through ddpg_core (about 40 s on one
-CPU core) and writes the agent of its best greedy evaluation to
+Trains DDPG's fast preset on Pendulum-v1 headless through ddpg_core (about 30 s on one
+CPU core, evaluations included) and writes the agent of its best greedy evaluation to
 ``assets/ddpg_pendulum_fast.pt`` (about 160 kB). The home page loads it for its
 random-vs-trained demo.
 """

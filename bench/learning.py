@@ -29,13 +29,19 @@ class Task:
     eval_every: int = 500
 
 
+# The cart-pole rows of BENCHMARKS.md were measured before the fast preset was retuned
+# for Pendulum (critic lr 1e-3 -> 3e-3, tau 0.02 -> 0.03); their tasks keep those values.
+CART_POLE = dict(critic_lr=1e-3, tau=0.02)
+
 TASKS = {
     "ddpg-pendulum": Task("ddpg", "Pendulum-v1", 6_000, (0, 1, 2, 3, 4)),
     "ddpg-paper-pendulum": Task(
         "ddpg", "Pendulum-v1", 30_000, (0,), preset="paper", eval_every=2_000
     ),
-    "ddpg-balance": Task("ddpg", BALANCE_ID, 15_000, (0, 1, 2), eval_every=1_000),
-    "ddpg-swingup": Task("ddpg", SWINGUP_ID, 50_000, (0,), eval_every=5_000),
+    "ddpg-balance": Task(
+        "ddpg", BALANCE_ID, 15_000, (0, 1, 2), changes=CART_POLE, eval_every=1_000
+    ),
+    "ddpg-swingup": Task("ddpg", SWINGUP_ID, 50_000, (0,), changes=CART_POLE, eval_every=5_000),
     "dqn-pendulum": Task("dqn", "Pendulum-v1", 30_000, (0, 1, 2), eval_every=2_000),
     "qlearning-pendulum": Task("qlearning", "Pendulum-v1", 300_000, (0, 1, 2), eval_every=20_000),
     "dpg-pendulum": Task("dpg", "Pendulum-v1", 20_000, (0, 1, 2), eval_every=2_000),
@@ -51,7 +57,7 @@ def run(task: Task, seed: int) -> dict:
         "seed": seed,
         "final": evals[-1] if evals else float("nan"),
         "best": max(evals) if evals else float("nan"),
-        "solved_step": trainer.solved_step(),
+        "solved_step": (trainer.solved_eval() or {}).get("step"),
         "wall_s": trainer.wall_s,
         "status": trainer.history.status,
         "curve": [round(v) for v in evals],

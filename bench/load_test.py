@@ -25,24 +25,18 @@ time; an idle test server needs the visitors. RSS is reported before and after t
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
-import socket
-import subprocess
 import sys
 import tempfile
 import threading
 import time
-import urllib.request
 from dataclasses import dataclass, field
 from pathlib import Path
 from urllib.parse import urlparse
 
-ROOT = Path(__file__).resolve().parent.parent
-CHROMIUM = "/usr/bin/chromium"
-CHROMIUM_ARGS = [
-    "--no-sandbox", "--disable-gpu", "--disable-background-networking",
-    "--disable-component-update", "--disable-sync", "--no-first-run",
-]  # fmt: skip
+from bench.appserver import chromium, rss_mb, running_app, visit_home, wait_healthy
+
 LOOPBACK = {"127.0.0.1", "localhost", "::1"}
 SAMPLE_S = 0.25
 # One sample of a tab: the Env steps text, whether any plotly chart got new data since the
@@ -68,38 +62,6 @@ PROBE = """() => {
 
 
 # ------------------------------------------------------------------- server
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-def start_server(port: int, ttl_s: int, log: Path) -> subprocess.Popen:
-    command = [
-        sys.executable, "-m", "streamlit", "run", "app.py", "--server.headless", "true",
-        "--server.port", str(port), "--server.address", "127.0.0.1",
-        "--browser.gatherUsageStats", "false", "--server.fileWatcherType", "none",
-        "--server.disconnectedSessionTTL", str(ttl_s),
-    ]  # fmt: skip
-    env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    with open(log, "wb") as out:
-        return subprocess.Popen(command, cwd=ROOT, env=env, stdout=out, stderr=subprocess.STDOUT)
-
-
-def wait_healthy(url: str, server: subprocess.Popen | None, timeout_s: float = 90) -> None:
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        if server is not None and server.poll() is not None:
-            raise SystemExit(f"streamlit exited with status {server.returncode}")
-        try:
-            with urllib.request.urlopen(f"{url}/_stcore/health", timeout=2) as reply:
-                if reply.read() == b"ok":
-                    return
-        except OSError:
-            time.sleep(0.3)
-    raise SystemExit(f"no healthy streamlit at {url} within {timeout_s:.0f} s")
-
-
 def loopback_port(url: str) -> int:
     """The URL's port; exits unless the URL points at this machine's loopback."""
     parsed = urlparse(url)
@@ -142,12 +104,6 @@ def machine_cpu_s() -> tuple[float, float]:
         ticks = [int(t) for t in f.readline().split()[1:]]
     idle = ticks[3] + ticks[4]  # idle + iowait
     return (sum(ticks) - idle) / os.sysconf("SC_CLK_TCK"), sum(ticks) / os.sysconf("SC_CLK_TCK")
-
-
-def rss_mb(pid: int) -> float:
-    with open(f"/proc/{pid}/status") as f:
-        line = next(line for line in f if line.startswith("VmRSS:"))
-    return int(line.split()[1]) / 1024
 
 
 @dataclass
@@ -198,16 +154,6 @@ def open_sessions(browser, url: str, n: int) -> list[Session]:
         s.page.get_by_role("button", name="Train", exact=True).wait_for()
         s.page.wait_for_selector('[data-testid="stStatusWidget"]', state="detached")
     return sessions
-
-
-def visit_home(browser, url: str) -> None:
-    """Open the home page, wait until app.py's navigation has drawn, close the tab."""
-    context = browser.new_context()
-    page = context.new_page()
-    page.goto(url)
-    nav = page.locator('[data-testid="stSidebarNav"]')
-    nav.get_by_text("Home", exact=True).wait_for(timeout=120_000)
-    context.close()
 
 
 def late_visitors(browser, url: str) -> None:
@@ -311,30 +257,28 @@ def report(args: argparse.Namespace, rss: RssLog, sessions: list[Session], notes
 
 def main() -> int:
     args = parse_args()
-    from playwright.sync_api import sync_playwright
-
-    server, ttl = None, f"{args.ttl} s"
-    if args.url:
-        url, ttl = args.url.rstrip("/"), "the running server's own (default 120 s)"
-        wait_healthy(url, None)
-        pid = listening_pid(loopback_port(url))
-    else:
-        port = free_port()
-        url, log = f"http://127.0.0.1:{port}", Path(tempfile.gettempdir()) / f"load_{port}.log"
-        server = start_server(port, args.ttl, log)
-        pid = server.pid
-        print(f"server pid {pid} at {url}; its log: {log}")
-        wait_healthy(url, server)
     try:
-        with sync_playwright() as pw:
-            browser = pw.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
-            rss, sessions, usage = measure(browser, url, pid, args)
-            browser.close()
-        return report(args, rss, sessions, f"server.disconnectedSessionTTL {ttl}; {usage}")
-    finally:
-        if server is not None:
-            server.terminate()
-            server.wait(timeout=15)
+        return run(args)
+    except RuntimeError as err:  # the server would not start or answer
+        raise SystemExit(str(err)) from None
+
+
+def run(args: argparse.Namespace) -> int:
+    with contextlib.ExitStack() as stack:
+        if args.url:
+            url, ttl = args.url.rstrip("/"), "the running server's own (default 120 s)"
+            wait_healthy(url, None)
+            pid = listening_pid(loopback_port(url))
+        else:
+            log = Path(tempfile.gettempdir()) / f"load_{os.getpid()}.log"
+            server = stack.enter_context(
+                running_app(log, "--server.disconnectedSessionTTL", str(args.ttl))
+            )
+            url, pid, ttl = server.url, server.pid, f"{args.ttl} s"
+            print(f"server pid {pid} at {url}; its log: {log}")
+        browser = stack.enter_context(chromium())
+        rss, sessions, usage = measure(browser, url, pid, args)
+    return report(args, rss, sessions, f"server.disconnectedSessionTTL {ttl}; {usage}")
 
 
 if __name__ == "__main__":

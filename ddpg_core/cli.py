@@ -122,7 +122,7 @@ def train(args: argparse.Namespace) -> int:
 def run_summary(trainer: Trainer) -> dict[str, Any]:
     """The JSON written by ``--out``."""
     history = trainer.history
-    solved = trainer.solved_step()
+    solved = trainer.solved_eval() or {}
     return {
         "algo": trainer.algo.name,
         "env_id": trainer.env_id,
@@ -130,8 +130,8 @@ def run_summary(trainer: Trainer) -> dict[str, Any]:
         "config": to_dict(trainer.config),
         "steps": trainer.steps,
         "wall_s": trainer.wall_s,
-        "solved_step": solved,
-        "solved_wall_s": next((e["wall_s"] for e in history.evals if e["step"] == solved), None),
+        "solved_step": solved.get("step"),
+        "solved_wall_s": solved.get("wall_s"),
         "status": "diverged" if trainer.diverged else "finished",
         "reason": history.reason,
         "episodes": [{"step": e["step"], "return": e["return"]} for e in history.episodes],

@@ -258,12 +258,12 @@ class Trainer:
         return row
 
     # -------------------------------------------------------------- summary
-    def solved_step(self) -> int | None:
-        """First eval step whose mean return reached the env's threshold, or None."""
+    def solved_eval(self) -> dict | None:
+        """The first evaluation whose mean return reached the env's threshold, or None."""
         threshold = solve_threshold(self.env_id)
         if threshold is None:
             return None
-        return next((e["step"] for e in self.history.evals if e["return_mean"] >= threshold), None)
+        return next((e for e in self.history.evals if e["return_mean"] >= threshold), None)
 
 
 def physical_state(env: gym.Env) -> np.ndarray:

@@ -23,8 +23,7 @@ import torch
 
 from ddpg_core.agents.ddpg import DDPGAgent, evaluating
 from ddpg_core.agents.dqn import DQNAgent
-from ddpg_core.trainer import History
-from ddpg_core.viz import ANGLE_GRIDS, EVAL_COLOR, heatmap, returns_chart
+from ddpg_core.viz import ANGLE_GRIDS, EVAL_COLOR, heatmap, scatter
 
 AXES = dict(x_title="angle θ (rad, 0 = upright)", y_title="angular velocity θ̇ (rad/s)")
 BYTES_PER_ENTRY = 8  # float64, as QLearningAgent stores its table
@@ -86,42 +85,38 @@ def value_map_figures(
     maps: ValueMaps, marker: tuple[float, float] | None = None, marker_name: str = ""
 ) -> tuple[go.Figure, go.Figure]:
     """Heatmaps of max_a Q and of the greedy torque; ``marker`` (theta, thetadot) on both."""
+    overlays = []
+    if np.isnan(maps.best_q).any():  # never-visited cells in grey
+        overlays.append(dict(
+            type="heatmap", x=list(maps.theta), y=list(maps.thetadot),
+            z=np.where(np.isnan(maps.best_q), 0.0, np.nan), showscale=False, hoverinfo="skip",
+            colorscale=[[0, UNSEEN_COLOR], [1, UNSEEN_COLOR]], name="never visited",
+        ))  # fmt: skip
+    if marker is not None:
+        overlays.append(scatter(
+            [marker[0]], [marker[1]], marker_name, "markers",
+            marker=dict(symbol="x-thin-open", size=14, color=EVAL_COLOR, line=dict(width=3)),
+        ))  # fmt: skip
+    nothing_yet = [] if np.isfinite(maps.best_q).any() else [
+        dict(text="No state visited yet", showarrow=False, x=0, y=0)
+    ]  # fmt: skip
+    layout = dict(
+        overlays=overlays,
+        xaxis={"range": _edges(maps.theta)},  # the cells exactly, even with a marker
+        yaxis={"range": _edges(maps.thetadot)},
+        annotations=nothing_yet,
+        **AXES,
+    )
     values = heatmap(
         maps.theta, maps.thetadot, maps.best_q, "max over a of Q(s, a): how good each state is",
-        z_title="max Q", colorscale="Viridis", **AXES,
+        z_title="max Q", colorscale="Viridis", **layout,
     )  # fmt: skip
+    limit = maps.torque_limit
     torque = heatmap(
         maps.theta, maps.thetadot, maps.greedy_torque, "Greedy action: argmax over a of Q(s, a)",
-        z_title="torque u", zmid=0.0, **AXES,
+        z_title="torque u", zmid=0.0, zrange=(-limit, limit), **layout,
     )  # fmt: skip
-    torque.update_traces(zmin=-maps.torque_limit, zmax=maps.torque_limit)
-    unseen = np.where(np.isnan(maps.best_q), 0.0, np.nan)
-    for fig in (values, torque):
-        if np.isnan(maps.best_q).any():  # never-visited cells in grey
-            fig.add_heatmap(
-                x=maps.theta, y=maps.thetadot, z=unseen, showscale=False, hoverinfo="skip",
-                colorscale=[[0, UNSEEN_COLOR], [1, UNSEEN_COLOR]], name="never visited",
-            )  # fmt: skip
-        fig.update_xaxes(range=_edges(maps.theta))  # the cells exactly, even with a marker
-        fig.update_yaxes(range=_edges(maps.thetadot))
-        if not np.isfinite(maps.best_q).any():
-            fig.add_annotation(text="No state visited yet", showarrow=False, x=0, y=0)
-        if marker is not None:
-            fig.add_scatter(
-                x=[marker[0]], y=[marker[1]], mode="markers", name=marker_name,
-                marker=dict(symbol="x-thin-open", size=14, color=EVAL_COLOR, line_width=3),
-            )  # fmt: skip
     return values, torque
-
-
-def returns_with_band(history: History, threshold: float | None) -> go.Figure:
-    """``viz.returns_chart`` with its eval +- std band drawn as an area only.
-
-    (viz draws the band's outline points as markers; merge this fix into viz.)
-    """
-    return returns_chart(history, threshold).update_traces(
-        mode="lines", selector=dict(fill="toself")
-    )
 
 
 def _edges(centres: np.ndarray) -> list[float]:

@@ -22,7 +22,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import plotly.graph_objects as go
-from plotly.subplots import make_subplots
 
 from ddpg_core.envs import BALANCE_ID, SWINGUP_ID
 from ddpg_core.trainer import History
@@ -31,109 +30,127 @@ EPISODE_COLOR, EVAL_COLOR, THRESHOLD_COLOR = "#9aa5b1", "#d62728", "#2ca02c"
 Q_COLOR, MC_COLOR = "#1f77b4", "#ff7f0e"
 
 
-def _layout(fig: go.Figure, title: str, x_title: str, y_title: str, height: int = 320) -> go.Figure:
-    fig.update_layout(
-        title=title,
-        height=height,
-        margin=dict(l=10, r=10, t=50, b=10),
-        legend=dict(orientation="h", yanchor="bottom", y=1.0, x=0),
-        uirevision=title,
-    )
-    fig.update_xaxes(title_text=x_title)
-    fig.update_yaxes(title_text=y_title)
-    return fig
+MARGIN = dict(l=10, r=10, t=50, b=10)
+LEGEND = dict(orientation="h", yanchor="bottom", y=1.0, x=0)
 
 
-def _empty_note(fig: go.Figure, text: str) -> go.Figure:
-    fig.add_annotation(text=text, showarrow=False, xref="paper", yref="paper", x=0.5, y=0.5)
-    return fig
+def _figure(
+    traces: list[dict], title: str, x_title: str, y_title: str, *, height: int = 320,
+    note: str | None = None, **layout,
+) -> go.Figure:  # fmt: skip
+    """A figure made in one call from plain dicts: traces (with their ``type``) and layout.
+
+    Plotly validates and copies whatever it is given at every ``add_*`` or ``update_*``
+    call; handing it everything at once is about ten times faster, and the live pages
+    draw ten figures per refresh. ``note`` is a centred text for an empty chart;
+    ``xaxis``/``yaxis`` entries are merged into the titled axes; the rest goes to layout.
+    """
+    base = {
+        "title": {"text": title}, "height": height, "margin": MARGIN, "legend": LEGEND,
+        "uirevision": title,
+        "xaxis": {"title": {"text": x_title}} | layout.pop("xaxis", {}),
+        "yaxis": {"title": {"text": y_title}} | layout.pop("yaxis", {}),
+    }  # fmt: skip
+    if note:
+        layout["annotations"] = [*layout.get("annotations", ()), _centred(note)]
+    return go.Figure(data=traces, layout=base | layout)
+
+
+def _centred(text: str) -> dict:
+    return dict(text=text, showarrow=False, xref="paper", yref="paper", x=0.5, y=0.5)
+
+
+def scatter(x, y, name: str, mode: str = "lines", **style) -> dict:
+    """A scatter trace as a plain dict, for ``heatmap``'s overlays and the builders here."""
+    return dict(type="scatter", x=list(x), y=list(y), name=name, mode=mode, **style)
+
+
+def solve_line(threshold: float) -> dict:
+    """Layout entries for a dashed horizontal line at the solve threshold, labelled."""
+    return dict(
+        shapes=[dict(type="line", xref="paper", x0=0, x1=1, y0=threshold, y1=threshold,
+                     line=dict(color=THRESHOLD_COLOR, dash="dash"))],
+        annotations=[dict(text=f"solved ({threshold:g})", xref="paper", x=1, y=threshold,
+                          xanchor="right", yanchor="bottom", showarrow=False)],
+    )  # fmt: skip
 
 
 # ------------------------------------------------------------------ training curves
 def returns_chart(history: History, threshold: float | None = None) -> go.Figure:
     """Episode returns (with exploration noise), greedy eval mean +- std, and the solve line."""
-    fig = go.Figure()
-    eps = history.episodes
-    fig.add_scatter(
-        x=[e["step"] for e in eps], y=[e["return"] for e in eps], mode="markers",
-        name="training episode (with noise)", marker=dict(color=EPISODE_COLOR, size=5),
-    )  # fmt: skip
-    evals = history.evals
+    eps, evals = history.episodes, history.evals
+    traces = [
+        scatter([e["step"] for e in eps], [e["return"] for e in eps],
+                 "training episode (with noise)", "markers",
+                 marker=dict(color=EPISODE_COLOR, size=5)),
+    ]  # fmt: skip
     if evals:
         steps = [e["step"] for e in evals]
         mean = np.array([e["return_mean"] for e in evals])
         std = np.array([e["return_std"] for e in evals])
-        fig.add_scatter(
-            x=steps + steps[::-1], y=list(mean + std) + list(mean - std)[::-1],
-            mode="lines", fill="toself", line=dict(width=0), fillcolor="rgba(214,39,40,0.15)",
-            hoverinfo="skip", name="eval ± std", showlegend=False,
-        )  # fmt: skip
-        fig.add_scatter(
-            x=steps, y=mean, mode="lines+markers", name="greedy eval (mean)",
-            line=dict(color=EVAL_COLOR),
-        )  # fmt: skip
-    if threshold is not None:
-        fig.add_hline(
-            y=threshold, line=dict(color=THRESHOLD_COLOR, dash="dash"),
-            annotation_text=f"solved ({threshold:g})", annotation_position="bottom right",
-        )  # fmt: skip
-    if not eps and not evals:
-        _empty_note(fig, "Press Train: returns appear as episodes finish")
-    return _layout(fig, "Return per episode", "environment steps", "return")
+        traces += [
+            scatter(steps + steps[::-1], [*(mean + std), *(mean - std)[::-1]], "eval ± std",
+                     fill="toself", line=dict(width=0), fillcolor="rgba(214,39,40,0.15)",
+                     hoverinfo="skip", showlegend=False),
+            scatter(steps, mean, "greedy eval (mean)", "lines+markers",
+                     line=dict(color=EVAL_COLOR)),
+        ]  # fmt: skip
+    return _figure(
+        traces, "Return per episode", "environment steps", "return",
+        note=None if eps or evals else "Press Train: returns appear as episodes finish",
+        **(solve_line(threshold) if threshold is not None else {}),
+    )  # fmt: skip
 
 
 def q_vs_mc_chart(history: History) -> go.Figure:
     """The critic's predicted Q(s_t, a_t) beside the discounted return actually obtained."""
-    fig = go.Figure()
     evals = [e for e in history.evals if e.get("q_pred") is not None]
     steps = [e["step"] for e in evals]
-    fig.add_scatter(
-        x=steps, y=[e["q_pred"] for e in evals], mode="lines+markers",
-        name="predicted Q(s, a)", line=dict(color=Q_COLOR),
+    traces = [
+        scatter(steps, [e["q_pred"] for e in evals], "predicted Q(s, a)", "lines+markers",
+                 line=dict(color=Q_COLOR)),
+        scatter(steps, [e["mc_return"] for e in evals], "actual discounted return",
+                 "lines+markers", line=dict(color=MC_COLOR, dash="dot")),
+    ]  # fmt: skip
+    return _figure(
+        traces, "Critic's estimate vs Monte Carlo return", "environment steps", "value",
+        note=None if evals else "Filled in at every evaluation",
     )  # fmt: skip
-    fig.add_scatter(
-        x=steps, y=[e["mc_return"] for e in evals], mode="lines+markers",
-        name="actual discounted return", line=dict(color=MC_COLOR, dash="dot"),
-    )  # fmt: skip
-    if not evals:
-        _empty_note(fig, "Filled in at every evaluation")
-    return _layout(fig, "Critic's estimate vs Monte Carlo return", "environment steps", "value")
 
 
 def metric_chart(
     history: History, keys: Mapping[str, str], title: str, y_title: str, log_y: bool = False
 ) -> go.Figure:
     """Lines for the logged metrics ``keys`` (metric name -> legend label) against step."""
-    fig = go.Figure()
     steps = history.metrics.get("step", [])
+    traces = []
     for key, label in keys.items():
         values = history.metrics.get(key, [])
         pts = [(s, v) for s, v in zip(steps, values, strict=False) if v is not None]
-        fig.add_scatter(x=[s for s, _ in pts], y=[v for _, v in pts], mode="lines", name=label)
-    if not steps:
-        _empty_note(fig, "Logged as learning runs")
-    if log_y:
-        fig.update_yaxes(type="log")
-    return _layout(fig, title, "environment steps", y_title)
+        traces.append(scatter([s for s, _ in pts], [v for _, v in pts], label))
+    return _figure(
+        traces, title, "environment steps", y_title,
+        note=None if steps else "Logged as learning runs",
+        yaxis={"type": "log"} if log_y else {},
+    )  # fmt: skip
 
 
 def losses_chart(history: History) -> go.Figure:
     """Critic loss (log scale) above actor loss, -mean Q(s, mu(s)), sharing the step axis."""
-    fig = make_subplots(rows=2, cols=1, shared_xaxes=True, vertical_spacing=0.08)
     steps = history.metrics.get("step", [])
-    rows = (("critic_loss", "critic loss L", 1), ("actor_loss", "actor loss -Q(s, μ(s))", 2))
-    for key, label, row in rows:
-        values = history.metrics.get(key, [])
-        fig.add_scatter(x=steps[: len(values)], y=values, mode="lines", name=label, row=row, col=1)
-    fig.update_yaxes(type="log", dtick=1, title_text="critic (log)", row=1, col=1)
-    fig.update_yaxes(title_text="actor", row=2, col=1)
-    if not steps:
-        _empty_note(fig, "Logged as learning runs")
-    fig.update_xaxes(title_text="environment steps", row=2, col=1)
-    fig.update_layout(title="Losses", height=380, margin=dict(l=10, r=10, t=50, b=10))
-    return fig.update_layout(
-        legend=dict(orientation="h", y=1.0, yanchor="bottom"), uirevision="Losses"
-    )
+    critic = history.metrics.get("critic_loss", [])
+    actor = history.metrics.get("actor_loss", [])
+    traces = [
+        scatter(steps[: len(critic)], critic, "critic loss L", yaxis="y"),
+        scatter(steps[: len(actor)], actor, "actor loss -Q(s, μ(s))", yaxis="y2"),
+    ]
+    return _figure(
+        traces, "Losses", "environment steps", "critic (log)", height=380,
+        note=None if steps else "Logged as learning runs",
+        xaxis={"anchor": "y2"},  # one step axis, under the lower panel
+        yaxis={"type": "log", "dtick": 1, "domain": [0.54, 1.0]},
+        yaxis2={"title": {"text": "actor"}, "domain": [0.0, 0.46], "anchor": "x"},
+    )  # fmt: skip
 
 
 def target_distance_chart(history: History) -> go.Figure:
@@ -146,20 +163,13 @@ def target_distance_chart(history: History) -> go.Figure:
 
 def noise_chart(history: History) -> go.Figure:
     """The exploration noise added to the first action dimension, step by step."""
-    fig = go.Figure()
     pts = list(history.noise)
-    fig.add_scatter(
-        x=[s for s, _ in pts], y=[v for _, v in pts], mode="lines", name="noise N_t",
-        line=dict(width=1),
-    )  # fmt: skip
-    if not pts:
-        _empty_note(fig, "Noise is added once learning starts")
-    return _layout(
-        fig,
-        "Exploration noise (latest steps)",
-        "environment steps",
+    trace = scatter([s for s, _ in pts], [v for _, v in pts], "noise N_t", line=dict(width=1))
+    return _figure(
+        [trace], "Exploration noise (latest steps)", "environment steps",
         "N_t (× half the action range)",
-    )
+        note=None if pts else "Noise is added once learning starts",
+    )  # fmt: skip
 
 
 # ------------------------------------------------------------------ value pictures
@@ -173,15 +183,22 @@ def heatmap(
     z_title: str = "",
     colorscale: str = "RdBu",
     zmid: float | None = None,
+    *,
+    zrange: tuple[float, float] | None = None,
+    overlays: Sequence[dict] = (),
+    **layout,
 ) -> go.Figure:
-    """A heatmap of ``z[i, j]`` at (x[j], y[i]); x and y are cell centres."""
-    fig = go.Figure(
-        go.Heatmap(
-            x=list(x), y=list(y), z=np.asarray(z), colorscale=colorscale, zmid=zmid,
-            colorbar=dict(title=dict(text=z_title, side="right")),
-        )
+    """A heatmap of ``z[i, j]`` at (x[j], y[i]); x and y are cell centres.
+
+    ``zrange`` fixes the colour scale's ends; ``overlays`` are trace dicts drawn on top;
+    the rest goes to the layout (as in ``_figure``)."""
+    trace = dict(
+        type="heatmap", x=list(x), y=list(y), z=np.asarray(z), colorscale=colorscale,
+        zmid=zmid, colorbar=dict(title=dict(text=z_title, side="right")),
     )  # fmt: skip
-    return _layout(fig, title, x_title, y_title, height=340)
+    if zrange is not None:
+        trace.update(zmin=zrange[0], zmax=zrange[1])
+    return _figure([trace, *overlays], title, x_title, y_title, height=340, **layout)
 
 
 @dataclass(frozen=True)
@@ -239,20 +256,22 @@ def q_slice_chart(
     actions: np.ndarray, q: np.ndarray, mu: float, q_mu: float, dq_da: float
 ) -> go.Figure:
     """Q(s, a) over the actions a of one state, mu(s) marked and the ascent direction dQ/da."""
-    fig = go.Figure()
-    fig.add_scatter(x=actions, y=q, mode="lines", name="Q(s, a)", line=dict(color=Q_COLOR))
-    fig.add_scatter(
-        x=[mu], y=[q_mu], mode="markers", name="μ(s)",
-        marker=dict(color=EVAL_COLOR, size=12, symbol="diamond"),
-    )  # fmt: skip
     span = float(np.ptp(actions)) or 1.0
     dx = 0.15 * span * float(np.sign(dq_da))
-    fig.add_annotation(
+    arrow = dict(
         x=mu + dx, y=q_mu + dq_da * dx, ax=mu, ay=q_mu, xref="x", yref="y", axref="x", ayref="y",
         showarrow=True, arrowhead=3, arrowwidth=2, arrowcolor=THRESHOLD_COLOR,
         text=f"∂Q/∂a = {dq_da:.3g}",
     )  # fmt: skip
-    return _layout(fig, "Q(s, ·) and where the actor's gradient points", "action a", "Q(s, a)")
+    traces = [
+        scatter(actions, q, "Q(s, a)", line=dict(color=Q_COLOR)),
+        scatter([mu], [q_mu], "μ(s)", "markers",
+                 marker=dict(color=EVAL_COLOR, size=12, symbol="diamond")),
+    ]  # fmt: skip
+    return _figure(
+        traces, "Q(s, ·) and where the actor's gradient points", "action a", "Q(s, a)",
+        annotations=[arrow],
+    )  # fmt: skip
 
 
 # ----------------------------------------------------------------------------- scenes
@@ -335,24 +354,28 @@ SCENES: dict[str, Scene] = {
 }
 
 
-def _scene_layout(fig: go.Figure, scene: Scene, title: str) -> go.Figure:
-    fig.update_layout(
-        title=title, height=320, margin=dict(l=10, r=10, t=40, b=10), showlegend=False,
-        shapes=list(scene.shapes), uirevision=title, plot_bgcolor="white",
+def _scene_figure(traces: list[dict], scene: Scene, title: str, **layout) -> go.Figure:
+    """The scene's static shapes and fixed, equal-scaled axes around ``traces``."""
+    return go.Figure(
+        data=traces,
+        layout=dict(
+            title=dict(text=title), height=320, margin=dict(l=10, r=10, t=40, b=10),
+            showlegend=False, shapes=list(scene.shapes), uirevision=title,
+            plot_bgcolor="white", xaxis=dict(range=list(scene.x_range), visible=False),
+            yaxis=dict(range=list(scene.y_range), visible=False, scaleanchor="x", scaleratio=1),
+            **layout,
+        ),
     )  # fmt: skip
-    fig.update_xaxes(range=list(scene.x_range), visible=False)
-    fig.update_yaxes(range=list(scene.y_range), visible=False, scaleanchor="x", scaleratio=1)
-    return fig
 
 
 def scene_figure(env_id: str, state: np.ndarray, title: str = "") -> go.Figure:
     """One frame of ``env_id`` drawn from its physical state (see ``trainer.physical_state``)."""
     scene = SCENES[env_id]
     traces = [
-        go.Scatter(**part, **style)
+        dict(type="scatter", **part, **style)
         for part, style in zip(scene.parts(state), scene.styles, strict=True)
     ]
-    return _scene_layout(go.Figure(traces), scene, title)
+    return _scene_figure(traces, scene, title)
 
 
 def episode_animation(
@@ -364,7 +387,7 @@ def episode_animation(
     """
     scene = SCENES[env_id]
     if len(states) == 0:
-        return _empty_note(_scene_layout(go.Figure(), scene, title), "No finished episode yet")
+        return _scene_figure([], scene, title, annotations=[_centred("No finished episode yet")])
     every = max(1, math.ceil(len(states) / max_frames))
     kept = list(range(0, len(states), every))
     ms = 1000 * scene.dt * every

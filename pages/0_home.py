@@ -83,7 +83,7 @@ try:
 except CheckpointError as err:
     right.warning(f"No trained agent to show ({err}). Run `python assets/make_checkpoints.py`.")
 else:
-    right.caption("Trained for 10,000 steps (about a minute on a laptop CPU), fast preset.")
+    right.caption("Trained for 10,000 steps with the fast preset (under a minute on one CPU core).")
     with st.expander("Step through both episodes yourself"):
         cols = st.columns(2)
         step_through(cols[0], seed, trained=False)

@@ -92,9 +92,7 @@ def render(trainer: Trainer) -> None:
     )
     last_update(trainer, action_values)
     left, right = st.columns(2)
-    left.plotly_chart(
-        value_viz.returns_with_band(trainer.history, solve_threshold(ENV_ID)), key="q.ret"
-    )
+    left.plotly_chart(viz.returns_chart(trainer.history, solve_threshold(ENV_ID)), key="q.ret")
     left.caption(
         "Grey: training episodes (with ε-exploration). Red: the greedy policy on 5 fixed starts, "
         "every 5,000 steps. A return of about −200 or better counts as solved."

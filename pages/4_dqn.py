@@ -81,7 +81,7 @@ def render(trainer: Trainer) -> None:
     history = trainer.history
     st.caption(f"ε now: {trainer.agent.epsilon:.2f} (chance of a random action)")
     charts = (
-        (value_viz.returns_with_band(history, solve_threshold(ENV_ID)), "dqn.returns",
+        (viz.returns_chart(history, solve_threshold(ENV_ID)), "dqn.returns",
          "Grey: training episodes (with ε-exploration). Red: the greedy policy on 5 fixed "
          "starts, every 1,000 steps. −200 or better counts as solved."),
         (viz.q_vs_mc_chart(history), "dqn.q_vs_mc",

@@ -92,9 +92,7 @@ def render(trainer: Trainer) -> None:
         f"∂Q/∂a = {cut.dq_da:.3g}, so the next actor update moves μ(s) toward {direction} "
         "torques (the green arrow). The critic is learning too, so the curve itself moves."
     )
-    right.plotly_chart(
-        value_viz.returns_with_band(trainer.history, solve_threshold(ENV_ID)), key="dpg.ret"
-    )
+    right.plotly_chart(viz.returns_chart(trainer.history, solve_threshold(ENV_ID)), key="dpg.ret")
     right.caption(
         "Grey: training episodes (with noise). Red: the greedy actor on 5 fixed starts, every "
         "1,000 steps. −200 or better counts as solved."

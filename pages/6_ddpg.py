@@ -59,7 +59,7 @@ with st.sidebar:
     env_id = st.selectbox("Environment", list(ENVS), format_func=ENVS.get, key="ddpg.env")
     preset = st.radio(
         "Preset", ["fast", "paper"], horizontal=True, key="ddpg.preset",
-        help="fast: small networks tuned to learn Pendulum in about a minute on a CPU. "
+        help="fast: small networks tuned to solve Pendulum in a few seconds on a CPU. "
         "paper: the paper's 400-300 networks, τ = 0.001, OU noise, L2 on the critic (slow here).",
     )  # fmt: skip
     base = get_algo("ddpg").config(preset)
@@ -79,9 +79,8 @@ config = make_config("ddpg", preset, **changes)
 
 
 def build(cfg) -> Trainer:
-    return Trainer(
-        "ddpg", cfg, env_id, int(seed), eval_every=1_000, eval_episodes=5, record_states=True
-    )
+    # evaluation as bench/time_to_solve.py does it: every 500 steps, 10 fixed starts
+    return Trainer("ddpg", cfg, env_id, int(seed), record_states=True)
 
 
 # ---------------------------------------------------------------------- the run
@@ -90,8 +89,8 @@ def render(trainer: Trainer) -> None:
     left, right = st.columns([3, 2])
     left.plotly_chart(viz.returns_chart(history, solve_threshold(env_id)), key="ddpg.returns")
     left.caption(
-        "Grey: each training episode, noise included. Red: the greedy actor (no noise) on 5 "
-        "fixed starts, every 1,000 steps. The dashed line is what counts as solved."
+        "Grey: each training episode, noise included. Red: the greedy actor (no noise) on 10 "
+        "fixed starts, every 500 steps. The dashed line is what counts as solved."
     )
     with right:
         replay(trainer)

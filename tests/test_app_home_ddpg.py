@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 from streamlit.testing.v1 import AppTest
 
-from ddpg_core.ui import source_excerpt
+from ddpg_core.ui import live, source_excerpt
 from ddpg_core.ui.lessons import LESSONS
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -176,3 +176,42 @@ def test_failures_become_messages_not_tracebacks(fail, message):
     assert message in [e.value for e in at.error]
     if fail == "diverged":
         assert at.button(key="t.train").disabled and not at.button(key="t.reset").disabled
+
+
+def test_a_training_chunk_ends_at_the_next_evaluation():
+    from ddpg_core.agents import get_algo
+    from ddpg_core.trainer import Trainer
+
+    trainer = Trainer("ddpg", get_algo("ddpg").config(learning_starts=50), "Pendulum-v1", 0,
+                      eval_every=100, eval_episodes=1)  # fmt: skip
+    trainer.run(steps=30)
+    live._train_chunk(trainer, budget_s=60.0)
+    assert trainer.steps == 100 and [e["step"] for e in trainer.history.evals] == [100]
+    live._train_chunk(trainer, budget_s=60.0)
+    assert trainer.steps == 200
+
+
+def test_the_panel_says_when_and_how_fast_the_task_was_solved(ddpg):
+    trainer = ddpg.session_state["live_trainer.ddpg"].trainer
+    trainer.history.evals += [
+        {"step": 500, "return_mean": -900.0, "return_std": 1.0, "wall_s": 0.4, "q_pred": 0.0,
+         "mc_return": 0.0},
+        {"step": 1000, "return_mean": -150.0, "return_std": 1.0, "wall_s": 1.25, "q_pred": 0.0,
+         "mc_return": 0.0},
+    ]  # fmt: skip
+    ddpg.run()
+    assert [s.value for s in ddpg.success] == [
+        "Solved at step 1,000: the greedy policy's mean return reached -150 (at least -200) "
+        "after 1.2 s of training."
+    ]
+
+
+def test_each_page_freezes_the_collector_once_after_its_first_run(monkeypatch):
+    from ddpg_core.ui import entry
+
+    calls = []
+    monkeypatch.setattr(entry, "_FROZEN_AFTER", set())
+    monkeypatch.setattr(entry.gc, "freeze", lambda: calls.append(1))
+    for page in ("ddpg", "dqn", "ddpg", "", "dqn"):
+        entry.freeze_after_first_run(page)
+    assert len(calls) == 3

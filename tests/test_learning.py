@@ -27,9 +27,9 @@ def steps_to_reach(algo, env_id, threshold, max_steps, seed=0, eval_every=500, *
     return None
 
 
-def test_ddpg_fast_preset_solves_pendulum_within_6000_steps_median_of_5_seeds():
-    steps = [steps_to_reach("ddpg", "Pendulum-v1", -200, 6_000, seed) for seed in range(5)]
-    assert statistics.median(s or float("inf") for s in steps) <= 6_000, steps
+def test_ddpg_fast_preset_solves_pendulum_within_5000_steps_median_of_5_seeds():
+    steps = [steps_to_reach("ddpg", "Pendulum-v1", -200, 5_000, seed) for seed in range(5)]
+    assert statistics.median(s or float("inf") for s in steps) <= 5_000, steps
 
 
 def test_ddpg_balances_the_pymunk_cart_pole():
@@ -37,7 +37,7 @@ def test_ddpg_balances_the_pymunk_cart_pole():
     # the cart's drift toward the track ends only shows far ahead. Balancing is reached,
     # and often lost again later (BENCHMARKS.md); this asserts that it is reached.
     steps = steps_to_reach("ddpg", BALANCE_ID, 475, 20_000, eval_every=1_000, gamma=0.99,
-                           tau=0.005, learning_starts=1_000)  # fmt: skip
+                           tau=0.005, critic_lr=1e-3, learning_starts=1_000)  # fmt: skip
     assert steps is not None
 
 

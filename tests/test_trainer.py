@@ -73,7 +73,7 @@ def test_live_knobs_apply_at_next_chunk_and_structural_ones_are_refused():
     trainer.run(steps=150)
     faster = get_algo("ddpg").config(**{**SMOKE["ddpg"], "actor_lr": 5e-4, "tau": 0.05})
     trainer.set_config(faster)
-    assert trainer.config.tau == 0.02  # the default: the chunk under way keeps its knobs
+    assert trainer.config.tau == 0.03  # the default: the chunk under way keeps its knobs
     trainer.run(steps=10)
     assert trainer.config.tau == 0.05
     assert trainer.agent.actor_opt.param_groups[0]["lr"] == 5e-4

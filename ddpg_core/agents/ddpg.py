@@ -51,12 +51,12 @@ class DDPGConfig:
     )  # fmt: skip
 
     tau: float = knob(
-        0.02,
+        0.03,
         "target update rate: weight of the online net in theta' <- tau theta + (1 - tau) theta'",
     )
     gamma: float = knob(0.98, "discount factor for future rewards")
     actor_lr: float = knob(1e-3, "Adam learning rate of the actor mu")
-    critic_lr: float = knob(1e-3, "Adam learning rate of the critic Q")
+    critic_lr: float = knob(3e-3, "Adam learning rate of the critic Q")
     critic_weight_decay: float = knob(0.0, "L2 weight decay on the critic (the paper used 1e-2)")
     batch_size: int = knob(128, "transitions per minibatch N")
     buffer_size: int = knob(100_000, "replay buffer capacity; the oldest transitions are dropped")

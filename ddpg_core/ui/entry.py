@@ -1,5 +1,7 @@
-"""Make every lesson run inside app.py's navigation, even on a server's very first visit.
+"""What app.py does around every page: run it inside the navigation, then keep the
+server's garbage collection cheap.
 
+**Navigation.**
 Streamlit still honours its older multipage mode while no script has called
 ``st.navigation`` yet: because the lessons live in ``pages/``, a fresh server that is
 first opened at a lesson's own address (``/dqn``, a link a teacher shared) runs that
@@ -7,9 +9,21 @@ file alone, with a sidebar of file names and none of app.py's page setup. Stream
 leaves that mode for good as soon as ``st.navigation`` runs once, so a lesson that finds
 itself started that way switches the mode off and reruns: the rerun goes through app.py,
 which opens the same lesson.
+
+**Garbage collection.** Streamlit forces a full collection after every script and
+fragment run (``runner.postScriptGC``). With torch, plotly and gymnasium loaded (and
+torch._dynamo with sympy, which torch imports when the first optimiser is built) that
+walks ~350k long-lived objects: 30-100 ms per run on this project's 2-core machine, a
+fifth of every live-training refresh. A page's first run is where its imports happen,
+so after it ``gc.freeze()`` moves everything alive to the permanent generation, which
+collections skip. Objects made later (sessions, trainers, charts) are collected as
+before; those of the sessions open at a freeze are frozen too, at most once per page
+and process.
 """
 
 from __future__ import annotations
+
+import gc
 
 import streamlit as st
 from streamlit.runtime.pages_manager import PagesManager
@@ -20,3 +34,13 @@ def require_app_navigation() -> None:
     if PagesManager.uses_pages_directory:
         PagesManager.uses_pages_directory = False
         st.rerun()
+
+
+_FROZEN_AFTER: set[str] = set()  # pages whose first run in this process has been frozen
+
+
+def freeze_after_first_run(page: str) -> None:
+    """Call after a page has run: the first time for ``page``, ``gc.freeze()``."""
+    if page not in _FROZEN_AFTER:
+        _FROZEN_AFTER.add(page)
+        gc.freeze()

@@ -2,13 +2,17 @@
 
 One ``Trainer`` per browser session and page lives in ``st.session_state`` (never in
 ``st.cache_resource``: that is shared by every user). Train switches on a fragment that
-reruns every ``run_every`` seconds and calls ``trainer.run(budget_s=...)``, so a tick
-trains for a bounded time and then redraws; Pause switches it off; Step trains one
-fixed chunk (and is what AppTest presses: fragments do not tick there); Reset builds a
-fresh trainer. Knob changes reach the running agent through ``trainer.set_config``;
-changing a structural knob (network size, buffer, environment...) builds a fresh
-trainer and says so with an ``st.info``. A diverged run shows ``history.reason`` in an
-``st.error``; any other failure becomes an ``st.error`` too, never a traceback.
+trains a chunk and then redraws, tick after tick. A chunk lasts ``budget_s`` seconds
+or ends at the next evaluation, whichever comes first, so a new evaluation (and the
+moment a task is solved) is on screen at once. ``run_every`` is shorter than a tick:
+the browser asks again while a tick runs, and Streamlit runs the next tick as soon as
+this one ends, so the trainer idles only while the page draws. Pause switches it off;
+Step trains one fixed chunk (and is what AppTest presses: fragments do not tick there);
+Reset builds a fresh trainer. Knob changes reach the running agent through
+``trainer.set_config``; changing a structural knob (network size, buffer,
+environment...) builds a fresh trainer and says so with an ``st.info``. A diverged run
+shows ``history.reason`` in an ``st.error``; any other failure becomes an ``st.error``
+too, never a traceback.
 
 Usage, on a lesson page::
 
@@ -51,7 +55,7 @@ from typing import Any, TypeVar
 import streamlit as st
 
 from ddpg_core.config import structural_changes
-from ddpg_core.trainer import Trainer, set_torch_threads
+from ddpg_core.trainer import Trainer, set_torch_threads, solve_threshold
 from ddpg_core.ui.widgets import label
 
 set_torch_threads(1)  # small networks: one intra-op thread is fastest, and sessions share cores
@@ -84,16 +88,17 @@ def live_trainer(
     render: Render | None = None,
     *,
     settings: Mapping[str, Any] | None = None,
-    budget_s: float = 0.25,
-    run_every: float = 0.5,
+    budget_s: float = 0.4,
+    run_every: float = 0.1,
     step_size: int = 200,
 ) -> Trainer | None:
     """Buttons, metrics and ``render(trainer)`` for the page's trainer; returns that trainer.
 
     ``key`` names the trainer (unique per page). ``build(config)`` makes a Trainer.
     ``settings``: anything besides the config whose change needs a new run, by the name a
-    learner knows it ({"environment": env_id}). Each tick trains for ``budget_s`` seconds
-    and ticks come every ``run_every`` seconds; Step runs ``step_size`` env steps.
+    learner knows it ({"environment": env_id}). Each tick trains for at most ``budget_s``
+    seconds (0.4 s, plus drawing: at least two refreshes a second) and the browser asks
+    for one every ``run_every`` seconds; Step runs ``step_size`` env steps.
     """
     run = _sync(key, build, config, dict(settings or {}))
     if run.notice:
@@ -226,7 +231,7 @@ def _panel(key: str, render: Render | None, budget_s: float) -> None:
     errors = st.container()
     with run.lock:
         if run.running and run.trainer is not None:
-            _guard(run, "Training stopped", lambda: run.trainer.run(budget_s=budget_s))
+            _guard(run, "Training stopped", lambda: _train_chunk(run.trainer, budget_s))
             run.running = run.running and not run.trainer.diverged
         _status(run)
         if run.trainer is not None and render is not None:
@@ -235,6 +240,11 @@ def _panel(key: str, render: Render | None, budget_s: float) -> None:
         errors.error(run.error)
     if was_running and not run.running:
         st.rerun()  # a full rerun stops the timer and re-enables the Train button
+
+
+def _train_chunk(trainer: Trainer, budget_s: float) -> None:
+    """Train for ``budget_s`` seconds or up to the next evaluation, whichever comes first."""
+    trainer.run(steps=trainer.eval_every - trainer.steps % trainer.eval_every, budget_s=budget_s)
 
 
 def _status(run: LiveRun) -> None:
@@ -251,6 +261,14 @@ def _status(run: LiveRun) -> None:
     cols[1].metric("Episodes", len(history.episodes))
     cols[2].metric("Last episode return", last_ep, help="Undiscounted, with exploration noise")
     cols[3].metric("Eval return", last_eval, help="Mean over greedy episodes (no noise)")
+    solved = trainer.solved_eval()
+    if solved is not None:
+        st.success(
+            f"Solved at step {solved['step']:,}: the greedy policy's mean return reached "
+            f"{solved['return_mean']:.0f} (at least {solve_threshold(trainer.env_id):.0f}) "
+            f"after {solved['wall_s']:.1f} s of training.",
+            icon=":material/check_circle:",
+        )
     warmup = getattr(trainer.config, "learning_starts", 0)
     if trainer.steps < warmup:
         st.caption(

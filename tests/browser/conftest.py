@@ -22,57 +22,15 @@ to test-artifacts/streamlit.log.
 from __future__ import annotations
 
 import os
-import socket
-import subprocess
-import sys
-import time
-import urllib.request
 from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import pytest
 
+from bench.appserver import CHROMIUM, RUNNING, chromium, running_app, visit_home
+
 ROOT = Path(__file__).resolve().parents[2]
 ARTIFACTS = ROOT / "test-artifacts"
-CHROMIUM = "/usr/bin/chromium"
-CHROMIUM_ARGS = [
-    "--no-sandbox", "--disable-gpu", "--disable-background-networking",
-    "--disable-component-update", "--disable-sync", "--no-first-run",
-]  # fmt: skip
-RUNNING = '[data-testid="stStatusWidget"]'  # shown while a script or a fragment tick runs
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-def _wait_healthy(url: str, server: subprocess.Popen, timeout_s: float = 90) -> None:
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        if server.poll() is not None:
-            raise RuntimeError(
-                f"streamlit exited with {server.returncode}; see test-artifacts/streamlit.log"
-            )
-        try:
-            with urllib.request.urlopen(f"{url}/_stcore/health", timeout=2) as reply:
-                if reply.read() == b"ok":
-                    return
-        except OSError:
-            time.sleep(0.3)
-    raise RuntimeError(f"streamlit did not answer at {url} within {timeout_s} s")
-
-
-def _first_visit(browser, url: str) -> None:
-    context = browser.new_context()
-    tab = context.new_page()
-    tab.goto(url)
-    # app.py's navigation has run once when its titles (not the file names) are listed
-    tab.locator('[data-testid="stSidebarNav"]').get_by_text("Home", exact=True).wait_for(
-        timeout=120_000
-    )
-    context.close()
 
 
 @pytest.fixture(scope="session")
@@ -83,27 +41,9 @@ def app_url(browser) -> Iterator[str]:
     server has made its slow first imports, and left Streamlit's pages/-folder mode
     (see ddpg_core/ui/entry.py), before any test starts its clock.
     """
-    ARTIFACTS.mkdir(exist_ok=True)
-    port = _free_port()
-    command = [
-        sys.executable, "-m", "streamlit", "run", "app.py", "--server.headless", "true",
-        "--server.port", str(port), "--server.address", "127.0.0.1",
-        "--browser.gatherUsageStats", "false", "--server.fileWatcherType", "none",
-    ]  # fmt: skip
-    env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    with open(ARTIFACTS / "streamlit.log", "wb") as log:
-        server = subprocess.Popen(command, cwd=ROOT, env=env, stdout=log, stderr=subprocess.STDOUT)
-        url = f"http://127.0.0.1:{port}"
-        try:
-            _wait_healthy(url, server)
-            _first_visit(browser, url)
-            yield url
-        finally:
-            server.terminate()
-            try:
-                server.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                server.kill()
+    with running_app(ARTIFACTS / "streamlit.log") as server:
+        visit_home(browser, server.url)
+        yield server.url
 
 
 @pytest.fixture(scope="session")
@@ -111,12 +51,8 @@ def browser():
     """Headless Debian Chromium driven by Playwright (skips where it is not installed)."""
     if not os.path.exists(CHROMIUM):
         pytest.skip(f"no Chromium at {CHROMIUM}")
-    from playwright.sync_api import sync_playwright
-
-    with sync_playwright() as pw:
-        chromium = pw.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS, headless=True)
-        yield chromium
-        chromium.close()
+    with chromium() as browser:
+        yield browser
 
 
 @pytest.fixture

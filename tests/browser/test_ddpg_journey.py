@@ -107,3 +107,17 @@ def test_ddpg_trains_takes_a_tau_change_pauses_and_resets(app: App):
     app.page.get_by_role("button", name="Reset", exact=True).click()
     _wait_until(lambda: _steps(app) == 0, "Env steps to go back to 0 after Reset")
     app.assert_no_exception()
+
+
+def test_ddpg_solves_pendulum_live_and_says_when(app: App):
+    app.goto("ddpg")
+    app.page.get_by_role("button", name="Train", exact=True).click()
+    solved = app.page.get_by_text("Solved at step")
+    solved.wait_for(timeout=120_000)  # seconds on an idle machine (bench/browser_solve.py)
+    text = solved.inner_text()
+    evals = app.page.locator(".js-plotly-plot").filter(has_text="Return per episode").first
+    assert "mean return reached" in text and "(at least -200)" in text
+    assert evals.locator(".scatterlayer .point").count() >= 3  # evaluations every 500 steps
+    app.shot("ddpg-solved")
+    app.page.get_by_role("button", name="Pause", exact=True).click()
+    app.assert_no_exception()

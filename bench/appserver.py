@@ -1,0 +1,121 @@
+"""The app under a browser, for the benchmarks and the browser tests: one way to start
+``streamlit run app.py`` on loopback, wait for it, launch Debian's Chromium, and read a
+process's memory.
+
+    from bench.appserver import chromium, running_app, visit_home
+
+    with running_app(log_path) as server, chromium() as browser:
+        visit_home(browser, server.url)   # app.py's navigation has run once
+        ...
+        server.rss_mb()                    # the server's resident memory now
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import socket
+import subprocess
+import sys
+import time
+import urllib.request
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+CHROMIUM = "/usr/bin/chromium"  # Debian's; a test tool's own browser download cannot work here
+CHROMIUM_ARGS = [
+    "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+    "--disable-component-update", "--disable-sync", "--no-first-run",
+]  # fmt: skip
+RUNNING = '[data-testid="stStatusWidget"]'  # shown while a script or a fragment tick runs
+
+
+@dataclass
+class AppServer:
+    url: str
+    pid: int
+
+    def rss_mb(self) -> float:
+        return rss_mb(self.pid)
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@contextlib.contextmanager
+def running_app(log: Path, *flags: str) -> Iterator[AppServer]:
+    """``streamlit run app.py`` on a free loopback port (extra ``--server...`` flags may
+    follow); yields once it answers its health check; stops it afterwards."""
+    port = free_port()
+    command = [
+        sys.executable, "-m", "streamlit", "run", "app.py", "--server.headless", "true",
+        "--server.port", str(port), "--server.address", "127.0.0.1",
+        "--browser.gatherUsageStats", "false", "--server.fileWatcherType", "none", *flags,
+    ]  # fmt: skip
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    log.parent.mkdir(parents=True, exist_ok=True)
+    with open(log, "wb") as out:
+        server = subprocess.Popen(command, cwd=ROOT, env=env, stdout=out, stderr=subprocess.STDOUT)
+    url = f"http://127.0.0.1:{port}"
+    try:
+        wait_healthy(url, server, log)
+        yield AppServer(url, server.pid)
+    finally:
+        server.terminate()
+        try:
+            server.wait(timeout=15)
+        except subprocess.TimeoutExpired:
+            server.kill()
+
+
+def wait_healthy(url: str, server: subprocess.Popen | None, log: Path | None = None,
+                 timeout_s: float = 90) -> None:  # fmt: skip
+    """Return once ``url`` answers Streamlit's health check; RuntimeError if it never does."""
+    deadline = time.monotonic() + timeout_s
+    see = f"; see {log}" if log else ""
+    while time.monotonic() < deadline:
+        if server is not None and server.poll() is not None:
+            raise RuntimeError(f"streamlit exited with status {server.returncode}{see}")
+        try:
+            with urllib.request.urlopen(f"{url}/_stcore/health", timeout=2) as reply:
+                if reply.read() == b"ok":
+                    return
+        except OSError:
+            time.sleep(0.3)
+    raise RuntimeError(f"no healthy streamlit at {url} within {timeout_s:.0f} s{see}")
+
+
+@contextlib.contextmanager
+def chromium():
+    """Headless Debian Chromium driven by Playwright."""
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as pw:
+        browser = pw.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS, headless=True)
+        try:
+            yield browser
+        finally:
+            browser.close()
+
+
+def visit_home(browser, url: str) -> None:
+    """Open the home page, wait until app.py's navigation has drawn (its titles, not the
+    file names: see ddpg_core/ui/entry.py), close the tab."""
+    context = browser.new_context()
+    page = context.new_page()
+    page.goto(url)
+    nav = page.locator('[data-testid="stSidebarNav"]')
+    nav.get_by_text("Home", exact=True).wait_for(timeout=120_000)
+    context.close()
+
+
+def rss_mb(pid: int) -> float:
+    """Resident memory of a process in MB (``/proc/<pid>/status`` VmRSS)."""
+    with open(f"/proc/{pid}/status") as f:
+        line = next(line for line in f if line.startswith("VmRSS:"))
+    return int(line.split()[1]) / 1024

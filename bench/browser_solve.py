@@ -1,0 +1,115 @@
+"""Time to solve Pendulum-v1 on the DDPG page in a real browser, against the same run
+headless; and how much memory one training session adds to the server.
+
+    PYTHONPATH=. python bench/browser_solve.py              # seeds 0 1 2
+    PYTHONPATH=. python bench/browser_solve.py --seeds 4 --extra 60
+
+Headless, per seed: ``time_to_solve.ours`` (the fast preset, evaluation every 500 env
+steps on 10 fixed starts: the page's own settings), i.e. the training clock at the
+first evaluation with a mean return >= -200. In Debian's Chromium: a server of its own
+(``streamlit run app.py`` on loopback) is warmed up by one visit to the home page and
+one to the DDPG page; then, per seed, a fresh tab opens /ddpg, types the seed, and the
+clock runs from the click on Train until the page shows "Solved"; the tab trains on for
+--extra seconds and is closed. The server's RSS is sampled every 0.1 s throughout.
+Prints, per seed, both times and their ratio, and the RSS before the tab, its peak and
+the growth.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+from bench.appserver import RUNNING, chromium, rss_mb, running_app, visit_home
+from bench.time_to_solve import ours
+from ddpg_core.trainer import set_torch_threads
+
+SOLVED = "Solved at step"  # the start of the page's st.success once an evaluation solves
+
+
+class PeakRss:
+    """The highest RSS of a process since the last ``reset``, sampled on a thread."""
+
+    def __init__(self, pid: int) -> None:
+        self.pid, self.peak, self._stop = pid, 0.0, threading.Event()
+        threading.Thread(target=self._run, daemon=True).start()
+
+    def reset(self) -> float:
+        self.peak = rss_mb(self.pid)
+        return self.peak
+
+    def stop(self) -> None:
+        self._stop.set()
+
+    def _run(self) -> None:
+        while not self._stop.wait(0.1):
+            self.peak = max(self.peak, rss_mb(self.pid))
+
+
+def open_ddpg(browser, url: str, seed: int):
+    """A fresh tab on /ddpg with the seed typed in; returns (context, page) once idle."""
+    context = browser.new_context(viewport={"width": 1400, "height": 1000})
+    page = context.new_page()
+    page.set_default_timeout(120_000)
+    page.goto(f"{url}/ddpg")
+    page.get_by_role("button", name="Train", exact=True).wait_for()
+    seed_box = page.get_by_label("Seed", exact=True)
+    seed_box.fill(str(seed))
+    seed_box.press("Enter")
+    page.wait_for_timeout(300)
+    page.wait_for_selector(RUNNING, state="detached")
+    return context, page
+
+
+def browser_time(browser, url: str, seed: int, extra_s: float, rss: PeakRss) -> dict:
+    """Seconds from the Train click to "Solved" on the page, and the RSS it took."""
+    context, page = open_ddpg(browser, url, seed)
+    before = rss.reset()
+    page.get_by_role("button", name="Train", exact=True).click()
+    clicked = time.perf_counter()
+    solved = page.get_by_text(SOLVED)
+    solved.wait_for(timeout=300_000)
+    seconds = time.perf_counter() - clicked
+    text = solved.inner_text()
+    page.wait_for_timeout(1_000 * extra_s)
+    steps = page.locator('[data-testid="stMetricValue"]').first.inner_text()
+    context.close()
+    return {"seconds": seconds, "text": text, "before": before, "peak": rss.peak, "steps": steps}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    parser.add_argument("--extra", type=float, default=30, help="training after the solve (s)")
+    args = parser.parse_args()
+    set_torch_threads(1)
+    headless = {seed: ours(seed, 20_000, {}) for seed in args.seeds}
+    log = Path(tempfile.gettempdir()) / "browser_solve.log"
+    with running_app(log) as server, chromium() as browser:
+        visit_home(browser, server.url)
+        print(f"server RSS after the home page: {server.rss_mb():.0f} MB")
+        context, _ = open_ddpg(browser, server.url, 0)  # every import made once
+        context.close()
+        rss = PeakRss(server.pid)
+        ratios = []
+        for seed in args.seeds:
+            steps, head_s = headless[seed]
+            row = browser_time(browser, server.url, seed, args.extra, rss)
+            ratios.append(row["seconds"] / head_s)
+            print(
+                f"seed {seed}: headless solved at {steps} steps in {head_s:.2f} s; browser "
+                f"{row['seconds']:.2f} s from the Train click ({ratios[-1]:.2f}x); page said "
+                f"{row['text']!r}; {row['steps']} env steps after {args.extra:.0f} s more; "
+                f"server RSS {row['before']:.0f} MB before the tab, peak {row['peak']:.0f} MB "
+                f"(+{row['peak'] - row['before']:.0f} MB)"
+            )
+        rss.stop()
+    print(f"median browser / headless: {statistics.median(ratios):.2f}x")
+
+
+if __name__ == "__main__":
+    main()
