@@ -5,10 +5,12 @@
 
 Starts its own ``streamlit run app.py`` on loopback and warms it up: one visit to every
 lesson, so every import is made and every process-wide cache is filled. Then, per
-lesson and visit, a fresh Chromium tab (a new Streamlit session) opens the lesson's URL
-and the clock runs from ``goto`` until the page's script has finished (Streamlit's
-running indicator gone) with the lesson's title on screen. Prints each lesson's times
-and the slowest.
+lesson and visit, a new tab (a new Streamlit session) opens the lesson's URL and the
+clock runs from ``goto`` until the page's script has finished (Streamlit's running
+indicator gone) with the lesson's title on screen. Two kinds of tab: a new tab of a
+browser that has opened the app before (its cache holds Streamlit's scripts: a learner
+opening the next lesson), and a tab of a fresh browser profile (nothing cached: the very
+first visit). Prints each lesson's times and the slowest of each kind.
 """
 
 from __future__ import annotations
@@ -23,6 +25,8 @@ from pathlib import Path
 from bench.appserver import RUNNING, chromium, running_app, visit_home
 from ddpg_core.ui.lessons import LESSONS
 
+VIEWPORT = {"width": 1400, "height": 1000}
+
 
 def url_path(lesson_path: str) -> str:
     """Streamlit's URL for a page file: its name without the number prefix (home is /)."""
@@ -30,8 +34,8 @@ def url_path(lesson_path: str) -> str:
     return "" if name == "home" else name
 
 
-def first_render_s(browser, url: str) -> float:
-    context = browser.new_context(viewport={"width": 1400, "height": 1000})
+def first_render_s(context, url: str) -> float:
+    """Seconds until ``url`` has rendered in a new tab of ``context``."""
     page = context.new_page()
     page.set_default_timeout(120_000)
     start = time.perf_counter()
@@ -40,8 +44,16 @@ def first_render_s(browser, url: str) -> float:
     page.wait_for_timeout(100)  # a run that has just been asked for shows its indicator
     page.wait_for_selector(RUNNING, state="detached")
     seconds = time.perf_counter() - start - 0.1
-    context.close()
+    page.close()
     return seconds
+
+
+def fresh_profile_s(browser, url: str) -> float:
+    context = browser.new_context(viewport=VIEWPORT)
+    try:
+        return first_render_s(context, url)
+    finally:
+        context.close()
 
 
 def main() -> None:
@@ -52,15 +64,22 @@ def main() -> None:
     with running_app(log) as server, chromium() as browser:
         visit_home(browser, server.url)
         urls = {lesson.title: f"{server.url}/{url_path(lesson.path)}" for lesson in LESSONS}
+        returning = browser.new_context(viewport=VIEWPORT)
         for url in urls.values():
-            first_render_s(browser, url)  # warm-up: imports, caches
-        slowest = 0.0
+            first_render_s(returning, url)  # warm-up: imports, caches, the browser's cache
+        slowest = {"new tab": 0.0, "fresh profile": 0.0}
         for title, url in urls.items():
-            times = [first_render_s(browser, url) for _ in range(args.visits)]
-            slowest = max(slowest, *times)
-            shown = ", ".join(f"{t:.2f}" for t in times)
-            print(f"{title:28s} median {statistics.median(times):.2f} s  ({shown})", flush=True)
-        print(f"slowest first render: {slowest:.2f} s")
+            tab = [first_render_s(returning, url) for _ in range(args.visits)]
+            fresh = [fresh_profile_s(browser, url) for _ in range(args.visits)]
+            slowest = {"new tab": max(slowest["new tab"], *tab),
+                       "fresh profile": max(slowest["fresh profile"], *fresh)}  # fmt: skip
+            print(f"{title:26s} new tab {_times(tab)}   fresh profile {_times(fresh)}", flush=True)
+        print(f"slowest: new tab {slowest['new tab']:.2f} s, "
+              f"fresh profile {slowest['fresh profile']:.2f} s")  # fmt: skip
+
+
+def _times(times: list[float]) -> str:
+    return f"median {statistics.median(times):.2f} s ({', '.join(f'{t:.2f}' for t in times)})"
 
 
 if __name__ == "__main__":

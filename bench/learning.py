@@ -41,7 +41,14 @@ TASKS = {
     "ddpg-balance": Task(
         "ddpg", BALANCE_ID, 15_000, (0, 1, 2), changes=CART_POLE, eval_every=1_000
     ),
-    "ddpg-swingup": Task("ddpg", SWINGUP_ID, 50_000, (0,), changes=CART_POLE, eval_every=5_000),
+    "ddpg-swingup": Task(
+        "ddpg",
+        SWINGUP_ID,
+        50_000,
+        (0,),
+        eval_every=5_000,
+        changes=CART_POLE | dict(tau=0.005, learning_starts=1_000),
+    ),
     "dqn-pendulum": Task("dqn", "Pendulum-v1", 30_000, (0, 1, 2), eval_every=2_000),
     "qlearning-pendulum": Task("qlearning", "Pendulum-v1", 300_000, (0, 1, 2), eval_every=20_000),
     "dpg-pendulum": Task("dpg", "Pendulum-v1", 20_000, (0, 1, 2), eval_every=2_000),

@@ -1,9 +1,10 @@
 """AppTest: the entry point and home page, the DDPG lesson, and the live-trainer mechanism.
 
-Fragments with run_every do not tick under AppTest, so training is driven by Step
-(and by Train, whose fragment runs once inline with the script).
+Fragments with run_every do not tick under AppTest, so most tests train with Step;
+Train's background worker is tested by waiting on it.
 """
 
+import time
 from pathlib import Path
 
 import pytest
@@ -94,14 +95,36 @@ def test_structural_knob_restarts_with_a_notice(ddpg):
     assert ddpg.session_state["live_trainer.ddpg"].trainer.config.hidden_sizes == (400, 300)
 
 
-def test_train_runs_a_chunk_and_pause_stops(ddpg):
+def test_train_runs_in_the_background_and_pause_stops_it(ddpg):
     ddpg.button(key="ddpg.train").click().run()
-    assert _steps(ddpg) > 0
     assert ddpg.button(key="ddpg.train").disabled and not ddpg.button(key="ddpg.pause").disabled
+    run = ddpg.session_state["live_trainer.ddpg"]
+    deadline = time.monotonic() + 30
+    while run.trainer.steps < 600 and time.monotonic() < deadline:  # past the warm-up
+        time.sleep(0.1)
+    ddpg.run()  # the page draws what the worker has trained meanwhile
+    assert _steps(ddpg) >= 600
     ddpg.button(key="ddpg.pause").click().run()
+    run.worker.join(timeout=5)
+    assert not run.worker.is_alive()
     paused = _steps(ddpg)
     ddpg.run()
-    assert _steps(ddpg) == paused and not ddpg.button(key="ddpg.train").disabled
+    assert _steps(ddpg) == paused == run.trainer.steps
+    assert not ddpg.button(key="ddpg.train").disabled
+
+
+def test_a_worker_whose_page_stopped_drawing_stops_and_resumes_on_the_next_drawing(
+    ddpg, monkeypatch
+):
+    monkeypatch.setattr(live, "ORPHAN_S", 0.3)
+    ddpg.button(key="ddpg.train").click().run()  # AppTest never ticks: the page draws once
+    run = ddpg.session_state["live_trainer.ddpg"]
+    run.worker.join(timeout=10)
+    assert not run.worker.is_alive() and run.running  # stopped, not paused
+    stopped_at = run.trainer.steps
+    ddpg.run()
+    run.worker.join(timeout=10)
+    assert run.trainer.steps > stopped_at
 
 
 def test_every_environment_trains_a_step_and_draws(ddpg):
@@ -176,19 +199,6 @@ def test_failures_become_messages_not_tracebacks(fail, message):
     assert message in [e.value for e in at.error]
     if fail == "diverged":
         assert at.button(key="t.train").disabled and not at.button(key="t.reset").disabled
-
-
-def test_a_training_chunk_ends_at_the_next_evaluation():
-    from ddpg_core.agents import get_algo
-    from ddpg_core.trainer import Trainer
-
-    trainer = Trainer("ddpg", get_algo("ddpg").config(learning_starts=50), "Pendulum-v1", 0,
-                      eval_every=100, eval_episodes=1)  # fmt: skip
-    trainer.run(steps=30)
-    live._train_chunk(trainer, budget_s=60.0)
-    assert trainer.steps == 100 and [e["step"] for e in trainer.history.evals] == [100]
-    live._train_chunk(trainer, budget_s=60.0)
-    assert trainer.steps == 200
 
 
 def test_the_panel_says_when_and_how_fast_the_task_was_solved(ddpg):

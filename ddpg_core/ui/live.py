@@ -1,22 +1,28 @@
-"""The live trainer every lesson page reuses: train in small chunks while the learner watches.
+"""The live trainer every lesson page reuses: train in the background while the learner watches.
 
 One ``Trainer`` per browser session and page lives in ``st.session_state`` (never in
-``st.cache_resource``: that is shared by every user). Train switches on a fragment that
-trains a chunk and then redraws, tick after tick. A chunk lasts ``budget_s`` seconds
-or ends at the next evaluation, whichever comes first, so a new evaluation (and the
-moment a task is solved) is on screen at once. ``run_every`` is shorter than a tick:
-the browser asks again while a tick runs, and Streamlit runs the next tick as soon as
-this one ends, so the trainer idles only while the page draws. Pause switches it off;
-Step trains one fixed chunk (and is what AppTest presses: fragments do not tick there);
-Reset builds a fresh trainer. Knob changes reach the running agent through
-``trainer.set_config``; changing a structural knob (network size, buffer,
-environment...) builds a fresh trainer and says so with an ``st.info``. A diverged run
-shows ``history.reason`` in an ``st.error``; any other failure becomes an ``st.error``
-too, never a traceback.
+``st.cache_resource``: that is shared by every user). Train starts a worker thread that
+calls ``trainer.run(budget_s=CHUNK_S)`` over and over, and a fragment that redraws the
+metrics and the page's charts every ``run_every`` seconds; drawing and training take
+turns on the run's lock, so the charts never see half an update, and training does not
+wait for the browser. Pause stops the worker after its chunk; Step trains one fixed
+chunk in the script itself (and is what AppTest presses: fragments do not tick there);
+Reset builds a fresh trainer. A worker stops when its tab disconnects (closed), or when
+its page has not drawn for ``ORPHAN_S`` seconds (a tab the browser put to sleep, or a
+server too busy to draw: with a class of learners the pages keep refreshing, and each
+trainer trains as fast as its page can watch); the page starts it again when it draws.
+Training this way does not wait for the browser: a browser that draws slowly (but at
+least once every ``ORPHAN_S`` seconds) gets fewer drawings, not less training. Knob
+changes reach the running agent through ``trainer.set_config``; changing a structural
+knob (network size, buffer, environment...) builds a fresh trainer and says so with an
+``st.info``. A diverged run shows ``history.reason`` in an ``st.error``; any
+other failure becomes an ``st.error`` too, never a traceback.
 
 Usage, on a lesson page::
 
     import streamlit as st
+from streamlit.runtime import Runtime
+from streamlit.runtime.scriptrunner import get_script_run_ctx
     from ddpg_core import viz
     from ddpg_core.agents import get_algo
     from ddpg_core.trainer import Trainer
@@ -46,13 +52,17 @@ costly drawing (an episode's replay) across ticks until ``token`` changes.
 from __future__ import annotations
 
 import logging
+import os
 import threading
 import time
 from collections.abc import Callable, Hashable, Mapping
 from dataclasses import dataclass, field
+from functools import partial
 from typing import Any, TypeVar
 
 import streamlit as st
+from streamlit.runtime import Runtime
+from streamlit.runtime.scriptrunner import get_script_run_ctx
 
 from ddpg_core.config import structural_changes
 from ddpg_core.trainer import Trainer, set_torch_threads, solve_threshold
@@ -60,6 +70,13 @@ from ddpg_core.ui.widgets import label
 
 set_torch_threads(1)  # small networks: one intra-op thread is fastest, and sessions share cores
 _LOG = logging.getLogger(__name__)
+CHUNK_S = 0.05  # one chunk of a worker; its run's lock is free for the page between chunks
+# A worker whose page has not drawn for this long stops until the next drawing: a tab the
+# browser put to sleep, or a server so busy that its pages cannot draw (drawing goes first).
+ORPHAN_S = 3.0
+# Server-wide, at most one worker per core trains at a time, so that with a class of
+# learners the pages' own drawing and the buttons still get the CPU.
+_TRAINING_SLOTS = threading.BoundedSemaphore(os.cpu_count() or 1)
 
 T = TypeVar("T")
 Build = Callable[[Any], Trainer]
@@ -75,10 +92,13 @@ class LiveRun:
     settings: dict[str, Any] = field(default_factory=dict)
     running: bool = False
     notice: str = ""  # said once, after a knob change rebuilt the trainer
-    error: str = ""  # why the last build, tick or drawing failed
-    # Streamlit may start a session's next run before the last one reaches a point where
-    # it can stop, so two threads can share this run: only one trains or draws at a time.
+    error: str = ""  # why the last build, chunk or drawing failed
+    # The worker trains, the page draws, and Streamlit may start a session's next run
+    # before the last one has stopped: whoever touches the trainer holds this lock.
     lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
+    worker: threading.Thread | None = field(default=None, repr=False)
+    drawn_at: float = field(default_factory=time.monotonic)  # the page last drew this run
+    session_id: str | None = None  # the browser session that started the worker
 
 
 def live_trainer(
@@ -88,24 +108,24 @@ def live_trainer(
     render: Render | None = None,
     *,
     settings: Mapping[str, Any] | None = None,
-    budget_s: float = 0.4,
-    run_every: float = 0.1,
+    run_every: float = 0.4,
     step_size: int = 200,
 ) -> Trainer | None:
     """Buttons, metrics and ``render(trainer)`` for the page's trainer; returns that trainer.
 
     ``key`` names the trainer (unique per page). ``build(config)`` makes a Trainer.
     ``settings``: anything besides the config whose change needs a new run, by the name a
-    learner knows it ({"environment": env_id}). Each tick trains for at most ``budget_s``
-    seconds (0.4 s, plus drawing: at least two refreshes a second) and the browser asks
-    for one every ``run_every`` seconds; Step runs ``step_size`` env steps.
+    learner knows it ({"environment": env_id}). While training, the panel redraws every
+    ``run_every`` seconds (0.4: more than twice a second, each drawing taking the CPU from
+    training for a few tens of milliseconds); Step runs ``step_size`` env steps.
     """
     run = _sync(key, build, config, dict(settings or {}))
     if run.notice:
         st.info(run.notice, icon=":material/restart_alt:")
         run.notice = ""
     _controls(key, run, build, step_size)
-    st.fragment(_panel, run_every=run_every if run.running else None)(key, render, budget_s)
+    ticking = run.running
+    st.fragment(_panel, run_every=run_every if ticking else None)(key, render, ticking)
     return run.trainer
 
 
@@ -152,7 +172,8 @@ def _sync(key: str, build: Build, config: Any, settings: dict[str, Any]) -> Live
         if changed and had_progress:
             run.notice = _restart_notice(changed)
     elif run.trainer.config != config:
-        _guard(run, "Could not apply that setting", lambda: run.trainer.set_config(config))
+        with run.lock:  # the worker takes pending knobs at the start of its next chunk
+            _guard(run, "Could not apply that setting", lambda: run.trainer.set_config(config))
     return run
 
 
@@ -164,10 +185,11 @@ def _restart_notice(changed: list[str]) -> str:
 
 
 def _rebuild(run: LiveRun, build: Build) -> None:
-    run.trainer, run.error = None, ""
-    run.trainer = _guard(run, "Could not start training", lambda: build(run.config))
-    if run.trainer is None:
-        run.running = False
+    with run.lock:
+        run.trainer, run.error = None, ""
+        run.trainer = _guard(run, "Could not start training", lambda: build(run.config))
+        if run.trainer is None:
+            run.running = False
 
 
 def _guard(run: LiveRun, what: str, action: Callable[[], Any]) -> Any:
@@ -180,9 +202,43 @@ def _guard(run: LiveRun, what: str, action: Callable[[], Any]) -> Any:
         return None
 
 
+# ------------------------------------------------------------------- worker
+def _ensure_worker(run: LiveRun) -> None:
+    """While ``run.running``, a worker thread trains it (started again if it stopped)."""
+    if run.running and not (run.worker and run.worker.is_alive()):
+        ctx = get_script_run_ctx()
+        run.session_id = ctx.session_id if ctx else None
+        run.worker = threading.Thread(
+            target=_train_while_running, args=(run,), name="live-trainer", daemon=True
+        )
+        run.worker.start()
+
+
+def _watched(run: LiveRun) -> bool:
+    """Someone may still be looking: the tab is connected and its page drew lately."""
+    if time.monotonic() - run.drawn_at > ORPHAN_S:
+        return False
+    if run.session_id is None or not Runtime.exists():
+        return True
+    return Runtime.instance().is_active_session(run.session_id)
+
+
+def _train_while_running(run: LiveRun) -> None:
+    """The worker: chunk after chunk, until paused, diverged, failed or unwatched."""
+    while run.running and _watched(run):
+        with _TRAINING_SLOTS, run.lock:
+            trainer = run.trainer
+            if not run.running or trainer is None:
+                return
+            _guard(run, "Training stopped", partial(trainer.run, budget_s=CHUNK_S))
+            run.running = run.running and not trainer.diverged
+        time.sleep(0.001)  # a page waiting to draw takes the lock now
+
+
 # ------------------------------------------------------------------ buttons
 def _train(run: LiveRun) -> None:
-    run.running, run.error = True, ""
+    run.running, run.error, run.drawn_at = True, "", time.monotonic()
+    _ensure_worker(run)
 
 
 def _pause(run: LiveRun) -> None:
@@ -224,27 +280,20 @@ def _controls(key: str, run: LiveRun, build: Build, step_size: int) -> None:
 
 
 # -------------------------------------------------------------------- panel
-def _panel(key: str, render: Render | None, budget_s: float) -> None:
-    """The fragment: one training chunk when running, then metrics and the page's drawing."""
+def _panel(key: str, render: Render | None, ticking: bool) -> None:
+    """The fragment: metrics and the page's drawing, every ``run_every`` s while ticking."""
     run = live_run(key)
-    was_running = run.running
+    run.drawn_at = time.monotonic()
+    _ensure_worker(run)
     errors = st.container()
     with run.lock:
-        if run.running and run.trainer is not None:
-            _guard(run, "Training stopped", lambda: _train_chunk(run.trainer, budget_s))
-            run.running = run.running and not run.trainer.diverged
         _status(run)
         if run.trainer is not None and render is not None:
             _guard(run, "Could not draw the charts", lambda: render(run.trainer))
     if run.error:
         errors.error(run.error)
-    if was_running and not run.running:
-        st.rerun()  # a full rerun stops the timer and re-enables the Train button
-
-
-def _train_chunk(trainer: Trainer, budget_s: float) -> None:
-    """Train for ``budget_s`` seconds or up to the next evaluation, whichever comes first."""
-    trainer.run(steps=trainer.eval_every - trainer.steps % trainer.eval_every, budget_s=budget_s)
+    if ticking and not run.running:
+        st.rerun()  # paused, diverged or failed: a full rerun stops the timer, frees Train
 
 
 def _status(run: LiveRun) -> None:

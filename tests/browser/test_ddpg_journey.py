@@ -59,6 +59,7 @@ def test_home_shows_random_and_trained_pendulum(app: App):
     trained_return = float(app.metric("Return (Trained DDPG agent)"))
     assert trained_return > random_return + 300  # the checkpoint really swings it up
     gifs = app.page.locator('[data-testid="stImage"] img')
+    gifs.nth(1).wait_for()  # an image may mount after the metrics beside it
     assert gifs.count() == 2 and gifs.first.evaluate("img => img.naturalWidth") > 0
     app.page.get_by_text("Step through both episodes yourself").click()
     trained = app.page.locator(".js-plotly-plot").filter(has_text="Trained DDPG agent").first
