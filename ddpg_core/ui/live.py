@@ -108,7 +108,7 @@ def live_trainer(
     render: Render | None = None,
     *,
     settings: Mapping[str, Any] | None = None,
-    run_every: float = 0.4,
+    run_every: float = 0.5,
     step_size: int = 200,
 ) -> Trainer | None:
     """Buttons, metrics and ``render(trainer)`` for the page's trainer; returns that trainer.
@@ -116,7 +116,7 @@ def live_trainer(
     ``key`` names the trainer (unique per page). ``build(config)`` makes a Trainer.
     ``settings``: anything besides the config whose change needs a new run, by the name a
     learner knows it ({"environment": env_id}). While training, the panel redraws every
-    ``run_every`` seconds (0.4: more than twice a second, each drawing taking the CPU from
+    ``run_every`` seconds (0.5: twice a second, each drawing taking the CPU from
     training for a few tens of milliseconds); Step runs ``step_size`` env steps.
     """
     run = _sync(key, build, config, dict(settings or {}))
