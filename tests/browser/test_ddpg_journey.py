@@ -82,8 +82,9 @@ def test_ddpg_trains_takes_a_tau_change_pauses_and_resets(app: App):
     assert _steps(app) == 0
     app.page.get_by_role("button", name="Train", exact=True).click()
     first = _wait_for_steps(app, 1_000)  # past the random warm-up: learning has begun
+    # plotly draws a chart after the metrics above it have updated: wait for its points
+    _wait_until(lambda: _plotted_points(app, "Return per episode") >= 1, "episodes plotted")
     points_then = _plotted_points(app, "Return per episode")
-    assert points_then >= 1
 
     tau = app.page.get_by_role("slider", name="τ (target update rate)")
     before = tau.get_attribute("aria-valuetext")
@@ -92,7 +93,9 @@ def test_ddpg_trains_takes_a_tau_change_pauses_and_resets(app: App):
     _wait_until(lambda: tau.get_attribute("aria-valuetext") != before, "τ to move")
     assert app.page.get_by_text("cannot change inside a running agent").count() == 0
     later = _wait_for_steps(app, first + 200)  # the run went on: τ applies live
-    assert _plotted_points(app, "Return per episode") > points_then  # the chart grew
+    _wait_until(  # the chart grew
+        lambda: _plotted_points(app, "Return per episode") > points_then, "more episodes plotted"
+    )
     app.shot("ddpg-training")
 
     app.page.get_by_role("button", name="Pause", exact=True).click()
