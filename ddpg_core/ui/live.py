@@ -21,8 +21,6 @@ other failure becomes an ``st.error`` too, never a traceback.
 Usage, on a lesson page::
 
     import streamlit as st
-from streamlit.runtime import Runtime
-from streamlit.runtime.scriptrunner import get_script_run_ctx
     from ddpg_core import viz
     from ddpg_core.agents import get_algo
     from ddpg_core.trainer import Trainer
@@ -36,7 +34,7 @@ from streamlit.runtime.scriptrunner import get_script_run_ctx
     def build(cfg):  # called again on Reset and when a structural knob changes
         return Trainer("dqn", cfg, env_id, seed=0, eval_every=1000, eval_episodes=5)
 
-    def render(trainer):  # drawn under the metrics after every tick
+    def render(trainer):  # drawn under the metrics at every redraw
         st.plotly_chart(viz.returns_chart(trainer.history), key="dqn.returns")
 
     if config is not None:
