@@ -30,6 +30,7 @@ CHROMIUM_ARGS = [
     "--disable-component-update", "--disable-sync", "--no-first-run",
 ]  # fmt: skip
 RUNNING = '[data-testid="stStatusWidget"]'  # shown while a script or a fragment tick runs
+VIEWPORT = {"width": 1400, "height": 1000}  # every benchmark's and browser test's tab
 
 
 @dataclass

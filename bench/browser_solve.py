@@ -24,7 +24,7 @@ import threading
 import time
 from pathlib import Path
 
-from bench.appserver import RUNNING, chromium, rss_mb, running_app, visit_home
+from bench.appserver import RUNNING, VIEWPORT, chromium, rss_mb, running_app, visit_home
 from bench.time_to_solve import ours
 from ddpg_core.trainer import set_torch_threads
 
@@ -52,7 +52,7 @@ class PeakRss:
 
 def open_ddpg(browser, url: str, seed: int):
     """A fresh tab on /ddpg with the seed typed in; returns (context, page) once idle."""
-    context = browser.new_context(viewport={"width": 1400, "height": 1000})
+    context = browser.new_context(viewport=VIEWPORT)
     page = context.new_page()
     page.set_default_timeout(120_000)
     page.goto(f"{url}/ddpg")

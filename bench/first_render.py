@@ -22,10 +22,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from bench.appserver import RUNNING, chromium, running_app, visit_home
+from bench.appserver import RUNNING, VIEWPORT, chromium, running_app, visit_home
 from ddpg_core.ui.lessons import LESSONS
-
-VIEWPORT = {"width": 1400, "height": 1000}
 
 
 def url_path(lesson_path: str) -> str:

@@ -35,7 +35,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from urllib.parse import urlparse
 
-from bench.appserver import chromium, rss_mb, running_app, visit_home, wait_healthy
+from bench.appserver import VIEWPORT, chromium, rss_mb, running_app, visit_home, wait_healthy
 
 LOOPBACK = {"127.0.0.1", "localhost", "::1"}
 SAMPLE_S = 0.25
@@ -145,7 +145,7 @@ def open_sessions(browser, url: str, n: int) -> list[Session]:
     """n tabs on the DDPG page, loaded at the same time; returns once each has drawn."""
     sessions = []
     for _ in range(n):
-        context = browser.new_context(viewport={"width": 1400, "height": 1000})
+        context = browser.new_context(viewport=VIEWPORT)
         page = context.new_page()
         page.set_default_timeout(120_000)
         page.goto(f"{url}/ddpg", wait_until="commit")

@@ -27,7 +27,7 @@ from pathlib import Path
 
 import pytest
 
-from bench.appserver import CHROMIUM, RUNNING, chromium, running_app, visit_home
+from bench.appserver import CHROMIUM, RUNNING, VIEWPORT, chromium, running_app, visit_home
 
 ROOT = Path(__file__).resolve().parents[2]
 ARTIFACTS = ROOT / "test-artifacts"
@@ -58,7 +58,7 @@ def browser():
 @pytest.fixture
 def page(browser):
     """A fresh browser tab (a new Streamlit session) at 1400 x 1000."""
-    context = browser.new_context(viewport={"width": 1400, "height": 1000})
+    context = browser.new_context(viewport=VIEWPORT)
     tab = context.new_page()
     tab.set_default_timeout(30_000)
     yield tab
