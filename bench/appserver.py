@@ -17,6 +17,7 @@ import os
 import socket
 import subprocess
 import sys
+import tempfile
 import time
 import urllib.request
 from collections.abc import Iterator
@@ -104,15 +105,34 @@ def chromium():
             browser.close()
 
 
+@contextlib.contextmanager
+def learner_browser():
+    """Headless Chromium with a profile on disk, as a learner's own browser has: its disk
+    cache and V8's code cache keep Streamlit's compiled scripts from one visit to the next.
+    (``browser.new_context()`` is a private-mode context without them: every tab compiles
+    Streamlit's scripts again, 2-4 s of CPU on this machine.) Yields the BrowserContext."""
+    from playwright.sync_api import sync_playwright
+
+    with tempfile.TemporaryDirectory() as profile, sync_playwright() as pw:
+        context = pw.chromium.launch_persistent_context(
+            profile, executable_path=CHROMIUM, args=CHROMIUM_ARGS, headless=True,
+            viewport=VIEWPORT,
+        )  # fmt: skip
+        try:
+            yield context
+        finally:
+            context.close()
+
+
 def visit_home(browser, url: str) -> None:
-    """Open the home page, wait until app.py's navigation has drawn (its titles, not the
-    file names: see ddpg_core/ui/entry.py), close the tab."""
-    context = browser.new_context()
-    page = context.new_page()
+    """Open the home page in a tab of ``browser`` (a Browser or a BrowserContext), wait
+    until app.py's navigation has drawn (its titles, not the file names: see
+    ddpg_core/ui/entry.py), close the tab."""
+    page = browser.new_page()
     page.goto(url)
     nav = page.locator('[data-testid="stSidebarNav"]')
     nav.get_by_text("Home", exact=True).wait_for(timeout=120_000)
-    context.close()
+    page.close()
 
 
 def rss_mb(pid: int) -> float:

@@ -24,7 +24,7 @@ import threading
 import time
 from pathlib import Path
 
-from bench.appserver import RUNNING, VIEWPORT, chromium, rss_mb, running_app, visit_home
+from bench.appserver import RUNNING, learner_browser, rss_mb, running_app, visit_home
 from bench.time_to_solve import ours
 from ddpg_core.trainer import set_torch_threads
 
@@ -51,9 +51,8 @@ class PeakRss:
 
 
 def open_ddpg(browser, url: str, seed: int):
-    """A fresh tab on /ddpg with the seed typed in; returns (context, page) once idle."""
-    context = browser.new_context(viewport=VIEWPORT)
-    page = context.new_page()
+    """A new tab on /ddpg with the seed typed in; returns it once idle."""
+    page = browser.new_page()
     page.set_default_timeout(120_000)
     page.goto(f"{url}/ddpg")
     page.get_by_role("button", name="Train", exact=True).wait_for()
@@ -62,22 +61,24 @@ def open_ddpg(browser, url: str, seed: int):
     seed_box.press("Enter")
     page.wait_for_timeout(300)
     page.wait_for_selector(RUNNING, state="detached")
-    return context, page
+    return page
 
 
 def browser_time(browser, url: str, seed: int, extra_s: float, rss: PeakRss) -> dict:
     """Seconds from the Train click to "Solved" on the page, and the RSS it took."""
-    context, page = open_ddpg(browser, url, seed)
+    page = open_ddpg(browser, url, seed)
     before = rss.reset()
     page.get_by_role("button", name="Train", exact=True).click()
     clicked = time.perf_counter()
-    solved = page.get_by_text(SOLVED)
+    # a CSS selector first: matching text over the whole page at every poll costs the
+    # browser CPU that the page's own drawing needs
+    solved = page.locator('[data-testid="stAlertContentSuccess"]', has_text=SOLVED)
     solved.wait_for(timeout=300_000)
     seconds = time.perf_counter() - clicked
     text = solved.inner_text()
     page.wait_for_timeout(1_000 * extra_s)
     steps = page.locator('[data-testid="stMetricValue"]').first.inner_text()
-    context.close()
+    page.close()
     return {"seconds": seconds, "text": text, "before": before, "peak": rss.peak, "steps": steps}
 
 
@@ -89,11 +90,10 @@ def main() -> None:
     set_torch_threads(1)
     headless = {seed: ours(seed, 20_000, {}) for seed in args.seeds}
     log = Path(tempfile.gettempdir()) / "browser_solve.log"
-    with running_app(log) as server, chromium() as browser:
+    with running_app(log) as server, learner_browser() as browser:
         visit_home(browser, server.url)
         print(f"server RSS after the home page: {server.rss_mb():.0f} MB")
-        context, _ = open_ddpg(browser, server.url, 0)  # every import made once
-        context.close()
+        open_ddpg(browser, server.url, 0).close()  # every import made, scripts cached
         rss = PeakRss(server.pid)
         ratios = []
         for seed in args.seeds:

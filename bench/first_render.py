@@ -8,9 +8,10 @@ lesson, so every import is made and every process-wide cache is filled. Then, pe
 lesson and visit, a new tab (a new Streamlit session) opens the lesson's URL and the
 clock runs from ``goto`` until the page's script has finished (Streamlit's running
 indicator gone) with the lesson's title on screen. Two kinds of tab: a new tab of a
-browser that has opened the app before (its cache holds Streamlit's scripts: a learner
-opening the next lesson), and a tab of a fresh browser profile (nothing cached: the very
-first visit). Prints each lesson's times and the slowest of each kind.
+learner's browser that has opened the app before (a profile on disk: its caches hold
+Streamlit's scripts, compiled: a learner opening the next lesson), and a tab of a
+private-mode context of a fresh browser (nothing cached: the very first visit).
+Prints each lesson's times and the slowest of each kind.
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from bench.appserver import RUNNING, VIEWPORT, chromium, running_app, visit_home
+from bench.appserver import RUNNING, VIEWPORT, chromium, learner_browser, running_app, visit_home
 from ddpg_core.ui.lessons import LESSONS
 
 
@@ -59,21 +60,29 @@ def main() -> None:
     parser.add_argument("--visits", type=int, default=3)
     args = parser.parse_args()
     log = Path(tempfile.gettempdir()) / "first_render.log"
-    with running_app(log) as server, chromium() as browser:
-        visit_home(browser, server.url)
+    times: dict[str, dict[str, list[float]]] = {"new tab": {}, "fresh profile": {}}
+    with running_app(log) as server:
         urls = {lesson.title: f"{server.url}/{url_path(lesson.path)}" for lesson in LESSONS}
-        returning = browser.new_context(viewport=VIEWPORT)
-        for url in urls.values():
-            first_render_s(returning, url)  # warm-up: imports, caches, the browser's cache
-        slowest = {"new tab": 0.0, "fresh profile": 0.0}
-        for title, url in urls.items():
-            tab = [first_render_s(returning, url) for _ in range(args.visits)]
-            fresh = [fresh_profile_s(browser, url) for _ in range(args.visits)]
-            slowest = {"new tab": max(slowest["new tab"], *tab),
-                       "fresh profile": max(slowest["fresh profile"], *fresh)}  # fmt: skip
-            print(f"{title:26s} new tab {_times(tab)}   fresh profile {_times(fresh)}", flush=True)
-        print(f"slowest: new tab {slowest['new tab']:.2f} s, "
-              f"fresh profile {slowest['fresh profile']:.2f} s")  # fmt: skip
+        with learner_browser() as returning:
+            visit_home(returning, server.url)
+            for _ in range(2):  # warm-up: imports, caches, the browser's caches
+                for url in urls.values():
+                    first_render_s(returning, url)
+            for title, url in urls.items():
+                times["new tab"][title] = [
+                    first_render_s(returning, url) for _ in range(args.visits)
+                ]
+        with chromium() as browser:
+            for title, url in urls.items():
+                times["fresh profile"][title] = [
+                    fresh_profile_s(browser, url) for _ in range(args.visits)
+                ]
+    for title in urls:
+        print(f"{title:26s} new tab {_times(times['new tab'][title])}   "
+              f"fresh profile {_times(times['fresh profile'][title])}")  # fmt: skip
+    slowest = {kind: max(max(t) for t in by_title.values()) for kind, by_title in times.items()}
+    print(f"slowest: new tab {slowest['new tab']:.2f} s, "
+          f"fresh profile {slowest['fresh profile']:.2f} s")  # fmt: skip
 
 
 def _times(times: list[float]) -> str:

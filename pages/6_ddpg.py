@@ -1,5 +1,7 @@
 """Lesson 6: DDPG, the full algorithm, trained live on four continuous-control tasks."""
 
+from functools import partial
+
 import streamlit as st
 
 from ddpg_core import viz
@@ -14,6 +16,8 @@ from ddpg_core.ui import (
     equation_beside_code,
     knob_widget,
     knob_widgets,
+    live_chart,
+    live_run,
     live_trainer,
     make_config,
     pseudocode_beside_code,
@@ -42,6 +46,7 @@ KNOBS = (
 )
 NOISES = {"ou": "Ornstein-Uhlenbeck", "gaussian": "Gaussian"}
 REPLAY_S = 5.0  # longest replay of an episode, in seconds
+STEPWISE_S = 2.0  # while training, charts that change at every step redraw at most this often
 
 st.title("6 · DDPG: Deep Deterministic Policy Gradient")
 st.markdown(
@@ -85,9 +90,14 @@ def build(cfg) -> Trainer:
 
 # ---------------------------------------------------------------------- the run
 def render(trainer: Trainer) -> None:
-    history = trainer.history
+    """The charts, each made again only when what it shows has changed (see live_chart)."""
+    history, run = trainer.history, id(trainer)
+    logged = (run, len(history.metrics.get("step", ())))
+    pace = STEPWISE_S if live_run("ddpg").running else 0.0  # after Step or Pause: all new
     left, right = st.columns([3, 2])
-    left.plotly_chart(viz.returns_chart(history, solve_threshold(env_id)), key="ddpg.returns")
+    with left:
+        live_chart("ddpg.returns", (run, len(history.episodes), len(history.evals)),
+                   lambda: viz.returns_chart(history, solve_threshold(env_id)))  # fmt: skip
     left.caption(
         "Grey: each training episode, noise included. Red: the greedy actor (no noise) on 10 "
         "fixed starts, every 500 steps. The dashed line is what counts as solved."
@@ -95,20 +105,23 @@ def render(trainer: Trainer) -> None:
     with right:
         replay(trainer)
     charts = (
-        (viz.q_vs_mc_chart, "If the critic is right, its prediction lies on the return "
-         "actually collected from the same states (the paper's figure 3 asks the same question)."),
-        (viz.losses_chart, "The critic loss is the squared TD error; it never reaches 0 because "
-         "its target moves. The actor loss is −Q(s, μ(s)): it falls as the actor improves."),
-        (viz.target_distance_chart, "How far θ′ trails θ. Small τ: far behind, slow and steady. "
-         "τ = 1: the targets are the online networks (distance 0)."),
-        (viz.noise_chart, "Ornstein-Uhlenbeck noise wanders smoothly (θ pulls it back to 0, σ "
-         "sets the kicks); Gaussian noise is drawn afresh every step."),
+        (viz.q_vs_mc_chart, (run, len(history.evals)), "If the critic is right, its prediction "
+         "lies on the return actually collected from the same states (the paper's figure 3 asks "
+         "the same question)."),
+        (viz.losses_chart, logged, "The critic loss is the squared TD error; it never reaches 0 "
+         "because its target moves. The actor loss is −Q(s, μ(s)): it falls as the actor "
+         "improves."),
+        (viz.target_distance_chart, logged, "How far θ′ trails θ. Small τ: far behind, slow and "
+         "steady. τ = 1: the targets are the online networks (distance 0)."),
+        (viz.noise_chart, (run, trainer.steps), "Ornstein-Uhlenbeck noise wanders smoothly (θ "
+         "pulls it back to 0, σ sets the kicks); Gaussian noise is drawn afresh every step."),
     )  # fmt: skip
     for i in range(0, len(charts), 2):
-        for col, (chart, caption) in zip(st.columns(2), charts[i : i + 2], strict=True):
-            col.plotly_chart(chart(history), key=f"ddpg.{chart.__name__}")
+        for col, (chart, token, caption) in zip(st.columns(2), charts[i : i + 2], strict=True):
+            with col:
+                live_chart(f"ddpg.{chart.__name__}", token, partial(chart, history), pace)
             col.caption(caption)
-    heatmaps(trainer)
+    heatmaps(trainer, pace)
 
 
 def replay(trainer: Trainer) -> None:
@@ -132,26 +145,28 @@ def replay(trainer: Trainer) -> None:
     st.image(gif, caption=caption)
 
 
-def heatmaps(trainer: Trainer) -> None:
-    theta, thetadot, mu, q = viz.angle_grid(trainer.agent, env_id)
+def heatmaps(trainer: Trainer, pace: float) -> None:
+    """Actor and critic on a grid of states, drawn anew at most every ``pace`` seconds."""
+    maps = session_memo("ddpg.maps", (id(trainer), trainer.steps),
+                        lambda: map_figures(trainer), pace)  # fmt: skip
+    for col, name, figure in zip(st.columns(2), ("mu", "q"), maps, strict=True):
+        col.plotly_chart(figure, key=f"ddpg.{name}_map")
     note = viz.ANGLE_GRIDS[env_id].note
-    axes = dict(x_title="angle θ (rad, 0 = upright)", y_title="angular velocity θ̇ (rad/s)")
-    left, right = st.columns(2)
-    left.plotly_chart(
-        viz.heatmap(
-            theta, thetadot, mu, "Actor μ(s): the action it picks", z_title="action", zmid=0, **axes
-        ),
-        key="ddpg.mu_map",
-    )
-    right.plotly_chart(
-        viz.heatmap(theta, thetadot, q, "Critic Q(s, μ(s)): the return it expects", z_title="Q",
-                    colorscale="Viridis", **axes),
-        key="ddpg.q_map",
-    )  # fmt: skip
     st.caption(
         "Both networks evaluated on a grid of states" + (f" ({note})" if note else "") + ". "
         "Watch the actor's map organise into bands as it learns where to push."
     )
+
+
+def map_figures(trainer: Trainer) -> tuple:
+    theta, thetadot, mu, q = viz.angle_grid(trainer.agent, env_id)
+    axes = dict(x_title="angle θ (rad, 0 = upright)", y_title="angular velocity θ̇ (rad/s)")
+    return (
+        viz.heatmap(theta, thetadot, mu, "Actor μ(s): the action it picks", z_title="action",
+                    zmid=0, **axes),
+        viz.heatmap(theta, thetadot, q, "Critic Q(s, μ(s)): the return it expects",
+                    z_title="Q", colorscale="Viridis", **axes),
+    )  # fmt: skip
 
 
 st.subheader("Train it")

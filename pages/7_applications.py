@@ -185,7 +185,7 @@ def play_episode(trainer: Trainer) -> None:
 
 run = live_run(KEY)
 if st.button("Play one episode", key="app_watch", icon=":material/movie:") and run and run.trainer:
-    with st.spinner("Running the episode and rendering the frames..."), run.lock:
+    with st.spinner("Running the episode and rendering the frames..."), run.turn():
         play_episode(run.trainer)  # the lock: training (if on) waits for the episode
 if st.session_state.get("app_gif", (None,))[0] == env_id:
     _, gif, total = st.session_state.app_gif

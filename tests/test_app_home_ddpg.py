@@ -4,6 +4,7 @@ Fragments with run_every do not tick under AppTest, so most tests train with Ste
 Train's background worker is tested by waiting on it.
 """
 
+import threading
 import time
 from pathlib import Path
 
@@ -127,6 +128,32 @@ def test_a_worker_whose_page_stopped_drawing_stops_and_resumes_on_the_next_drawi
     assert run.trainer.steps > stopped_at
 
 
+def test_a_waiting_page_gets_the_lock_before_the_workers_next_chunk():
+    chunks = []
+
+    class Chunks:  # a trainer whose chunks only note when they ran
+        diverged = False
+
+        def run(self, budget_s):
+            chunks.append(time.monotonic())
+            time.sleep(budget_s)
+
+    run = live.LiveRun(Chunks(), None, running=True)
+    run.page_waiting.set()  # as turn() does before it blocks on the lock
+    worker = threading.Thread(target=live._train_while_running, args=(run,))
+    worker.start()
+    time.sleep(0.2)
+    assert chunks == []  # the worker lets a waiting page go first
+    with run.turn():
+        done = len(chunks)
+        time.sleep(0.2)
+        assert len(chunks) == done  # no chunk while the page holds the lock
+    time.sleep(0.2)
+    run.running = False
+    worker.join(timeout=5)
+    assert len(chunks) > done
+
+
 def test_every_environment_trains_a_step_and_draws(ddpg):
     for env_id in ("ddpg_core/CartPoleBalance-v0", "ddpg_core/CartPoleSwingUp-v0",
                    "InvertedPendulum-v5"):  # fmt: skip
@@ -196,7 +223,7 @@ def test_failures_become_messages_not_tracebacks(fail, message):
     if fail == "render":
         at.button(key="t.step").click().run()
     assert not at.exception
-    assert message in [e.value for e in at.error]
+    assert [e.value for e in at.error].count(message) == 1  # said once, not by both fragments
     if fail == "diverged":
         assert at.button(key="t.train").disabled and not at.button(key="t.reset").disabled
 
@@ -225,3 +252,28 @@ def test_each_page_freezes_the_collector_once_after_its_first_run(monkeypatch):
     for page in ("ddpg", "dqn", "ddpg", "", "dqn"):
         entry.freeze_after_first_run(page)
     assert len(calls) == 3
+
+
+def _chart_script() -> None:
+    import plotly.graph_objects as go
+    import streamlit as st
+
+    from ddpg_core.ui import live_chart
+
+    made = st.session_state.setdefault("made", [])
+    token, every = st.session_state.get("token", 0), st.session_state.get("every", 0.0)
+    live_chart("c", token, lambda: made.append(token) or go.Figure(go.Scatter(y=[token])), every)
+
+
+def test_a_live_chart_is_made_again_only_when_what_it_shows_changed():
+    at = AppTest.from_function(_chart_script, default_timeout=30)
+    at.run()
+    at.run()  # same token: the same figure is sent again, and the browser keeps its drawing
+    assert at.session_state["made"] == [0]
+    at.session_state["token"] = 1
+    at.run()
+    assert at.session_state["made"] == [0, 1]
+    at.session_state["token"], at.session_state["every"] = 2, 60.0
+    at.run()  # changed, but made less than a minute ago: wait
+    assert at.session_state["made"] == [0, 1]
+    assert len(at.get("plotly_chart")) == 1

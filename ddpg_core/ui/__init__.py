@@ -11,7 +11,7 @@ from ddpg_core.ui.code import (
     show_source,
     source_excerpt,
 )
-from ddpg_core.ui.live import LiveRun, live_run, live_trainer, session_memo
+from ddpg_core.ui.live import LiveRun, live_chart, live_run, live_trainer, session_memo
 from ddpg_core.ui.widgets import Knob, knob_widget, knob_widgets, label, make_config
 
 __all__ = [
@@ -22,6 +22,7 @@ __all__ = [
     "knob_widget",
     "knob_widgets",
     "label",
+    "live_chart",
     "live_run",
     "live_trainer",
     "make_config",

@@ -156,7 +156,7 @@ def _load_into(run: LiveRun, file: UploadedFile) -> Notice:
     except Exception as err:  # the page boundary: a learner sees a message, not a traceback
         _LOG.exception("loading %s", file.name)
         return Notice("error", f"{file.name} was not loaded: {err}", weakref.ref(current))
-    with run.lock:  # a worker may be training the agent being replaced
+    with run.turn():  # a worker may be training the agent being replaced
         run.trainer, run.running, run.error = loaded, False, ""
     return Notice("success", text, weakref.ref(loaded))
 

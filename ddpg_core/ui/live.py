@@ -2,8 +2,10 @@
 
 One ``Trainer`` per browser session and page lives in ``st.session_state`` (never in
 ``st.cache_resource``: that is shared by every user). Train starts a worker thread that
-calls ``trainer.run(budget_s=CHUNK_S)`` over and over, and a fragment that redraws the
-metrics and the page's charts every ``run_every`` seconds; drawing and training take
+calls ``trainer.run(budget_s=CHUNK_S)`` over and over, a fragment that redraws the
+metrics every ``run_every`` seconds, and a second fragment that redraws the page's charts
+every ``draw_every`` seconds (plotly redrawing a chart costs the browser tens of
+milliseconds, CPU the trainer shares on a small machine); drawing and training take
 turns on the run's lock, so the charts never see half an update, and training does not
 wait for the browser. Pause stops the worker after its chunk; Step trains one fixed
 chunk in the script itself (and is what AppTest presses: fragments do not tick there);
@@ -44,16 +46,18 @@ The metrics are labelled **Env steps**, **Episodes**, **Last episode return** an
 **Eval return**; the buttons have keys ``<key>.train``, ``<key>.pause``, ``<key>.step``
 and ``<key>.reset``. ``live_run(key)`` gives the page's ``LiveRun`` (trainer, running,
 error) outside the panel; ``session_memo(key, token, make, min_interval_s)`` keeps a
-costly drawing (an episode's replay) across ticks until ``token`` changes.
+costly drawing (an episode's replay) across redraws until ``token`` changes, and
+``live_chart(key, token, make, min_interval_s)`` does the same for a plotly chart.
 """
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import os
 import threading
 import time
-from collections.abc import Callable, Hashable, Mapping
+from collections.abc import Callable, Hashable, Iterator, Mapping
 from dataclasses import dataclass, field
 from functools import partial
 from typing import Any, TypeVar
@@ -92,11 +96,22 @@ class LiveRun:
     notice: str = ""  # said once, after a knob change rebuilt the trainer
     error: str = ""  # why the last build, chunk or drawing failed
     # The worker trains, the page draws, and Streamlit may start a session's next run
-    # before the last one has stopped: whoever touches the trainer holds this lock.
+    # before the last one has stopped: whoever touches the trainer holds this lock (the
+    # page through ``turn()``).
     lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
+    page_waiting: threading.Event = field(default_factory=threading.Event, repr=False)
     worker: threading.Thread | None = field(default=None, repr=False)
     drawn_at: float = field(default_factory=time.monotonic)  # the page last drew this run
     session_id: str | None = None  # the browser session that started the worker
+
+    @contextlib.contextmanager
+    def turn(self) -> Iterator[None]:
+        """Hold the lock for the page; a worker lets a waiting page in before its next chunk
+        (a plain lock goes straight back to the thread that has just released it)."""
+        self.page_waiting.set()
+        with self.lock:
+            self.page_waiting.clear()
+            yield
 
 
 def live_trainer(
@@ -107,15 +122,17 @@ def live_trainer(
     *,
     settings: Mapping[str, Any] | None = None,
     run_every: float = 0.5,
+    draw_every: float = 1.0,
     step_size: int = 200,
 ) -> Trainer | None:
     """Buttons, metrics and ``render(trainer)`` for the page's trainer; returns that trainer.
 
     ``key`` names the trainer (unique per page). ``build(config)`` makes a Trainer.
     ``settings``: anything besides the config whose change needs a new run, by the name a
-    learner knows it ({"environment": env_id}). While training, the panel redraws every
-    ``run_every`` seconds (0.5: twice a second, each drawing taking the CPU from
-    training for a few tens of milliseconds); Step runs ``step_size`` env steps.
+    learner knows it ({"environment": env_id}). While training, the metrics redraw every
+    ``run_every`` seconds (0.5: twice a second) and ``render`` every ``draw_every``
+    seconds (charts cost the browser far more than metrics; ``live_chart`` keeps the ones
+    that did not change); Step runs ``step_size`` env steps.
     """
     run = _sync(key, build, config, dict(settings or {}))
     if run.notice:
@@ -123,7 +140,9 @@ def live_trainer(
         run.notice = ""
     _controls(key, run, build, step_size)
     ticking = run.running
-    st.fragment(_panel, run_every=run_every if ticking else None)(key, render, ticking)
+    st.fragment(_panel, run_every=run_every if ticking else None)(key, ticking)
+    if render is not None:
+        st.fragment(_drawing, run_every=draw_every if ticking else None)(key, render)
     return run.trainer
 
 
@@ -144,6 +163,17 @@ def session_memo(
     if held is None or (held[0] != token and now - held[1] >= min_interval_s):
         held = st.session_state[slot] = (token, now, make())
     return held[2]
+
+
+def live_chart(
+    key: str, token: Hashable, make: Callable[[], Any], min_interval_s: float = 0.0
+) -> None:
+    """``st.plotly_chart(make())``, the figure made again only when ``token`` (what it
+    shows: a count of episodes, of evaluations...) changes, and then at most once every
+    ``min_interval_s`` seconds. The browser redraws a chart only when its figure changed,
+    at tens of milliseconds a chart, so a page redrawing many charts keeps the ones that
+    did not change as they are."""
+    st.plotly_chart(session_memo(key, token, make, min_interval_s), key=key)
 
 
 # ------------------------------------------------------------------- state
@@ -170,7 +200,7 @@ def _sync(key: str, build: Build, config: Any, settings: dict[str, Any]) -> Live
         if changed and had_progress:
             run.notice = _restart_notice(changed)
     elif run.trainer.config != config:
-        with run.lock:  # the worker takes pending knobs at the start of its next chunk
+        with run.turn():  # the worker takes pending knobs at the start of its next chunk
             _guard(run, "Could not apply that setting", lambda: run.trainer.set_config(config))
     return run
 
@@ -183,7 +213,7 @@ def _restart_notice(changed: list[str]) -> str:
 
 
 def _rebuild(run: LiveRun, build: Build) -> None:
-    with run.lock:
+    with run.turn():
         run.trainer, run.error = None, ""
         run.trainer = _guard(run, "Could not start training", lambda: build(run.config))
         if run.trainer is None:
@@ -224,13 +254,14 @@ def _watched(run: LiveRun) -> bool:
 def _train_while_running(run: LiveRun) -> None:
     """The worker: chunk after chunk, until paused, diverged, failed or unwatched."""
     while run.running and _watched(run):
+        while run.page_waiting.is_set():  # the page draws first
+            time.sleep(0.001)
         with _TRAINING_SLOTS, run.lock:
             trainer = run.trainer
             if not run.running or trainer is None:
                 return
             _guard(run, "Training stopped", partial(trainer.run, budget_s=CHUNK_S))
             run.running = run.running and not trainer.diverged
-        time.sleep(0.001)  # a page waiting to draw takes the lock now
 
 
 # ------------------------------------------------------------------ buttons
@@ -245,7 +276,7 @@ def _pause(run: LiveRun) -> None:
 
 def _step(run: LiveRun, step_size: int) -> None:
     run.error = ""
-    with run.lock:
+    with run.turn():
         if run.trainer is not None:
             _guard(run, "Training stopped", lambda: run.trainer.run(steps=step_size))
 
@@ -278,20 +309,29 @@ def _controls(key: str, run: LiveRun, build: Build, step_size: int) -> None:
 
 
 # -------------------------------------------------------------------- panel
-def _panel(key: str, render: Render | None, ticking: bool) -> None:
-    """The fragment: metrics and the page's drawing, every ``run_every`` s while ticking."""
+def _panel(key: str, ticking: bool) -> None:
+    """The first fragment: errors and metrics, every ``run_every`` s while ticking."""
     run = live_run(key)
     run.drawn_at = time.monotonic()
     _ensure_worker(run)
-    errors = st.container()
-    with run.lock:
-        _status(run)
-        if run.trainer is not None and render is not None:
-            _guard(run, "Could not draw the charts", lambda: render(run.trainer))
     if run.error:
-        errors.error(run.error)
+        st.error(run.error)
+    with run.turn():
+        _status(run)
     if ticking and not run.running:
-        st.rerun()  # paused, diverged or failed: a full rerun stops the timer, frees Train
+        st.rerun()  # paused, diverged or failed: a full rerun stops the timers, frees Train
+
+
+def _drawing(key: str, render: Render) -> None:
+    """The second fragment: the page's charts, every ``draw_every`` s while ticking."""
+    run = live_run(key)
+    with run.turn():
+        if run.trainer is None:
+            return
+        known = run.error
+        _guard(run, "Could not draw the charts", lambda: render(run.trainer))
+    if run.error != known:  # a new failure: the panel above has drawn already
+        st.error(run.error)
 
 
 def _status(run: LiveRun) -> None:
