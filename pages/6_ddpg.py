@@ -46,7 +46,9 @@ KNOBS = (
 )
 NOISES = {"ou": "Ornstein-Uhlenbeck", "gaussian": "Gaussian"}
 REPLAY_S = 5.0  # longest replay of an episode, in seconds
-STEPWISE_S = 2.0  # while training, charts that change at every step redraw at most this often
+# while training, the charts under the returns are made again at most this often (each
+# costs the browser ~0.1 s to redraw; the returns chart is made again at every episode)
+DIAGNOSTICS_S = 2.0
 
 st.title("6 · DDPG: Deep Deterministic Policy Gradient")
 st.markdown(
@@ -93,7 +95,7 @@ def render(trainer: Trainer) -> None:
     """The charts, each made again only when what it shows has changed (see live_chart)."""
     history, run = trainer.history, id(trainer)
     logged = (run, len(history.metrics.get("step", ())))
-    pace = STEPWISE_S if live_run("ddpg").running else 0.0  # after Step or Pause: all new
+    pace = DIAGNOSTICS_S if live_run("ddpg").running else 0.0  # after Step or Pause: all new
     left, right = st.columns([3, 2])
     with left:
         live_chart("ddpg.returns", (run, len(history.episodes), len(history.evals)),
