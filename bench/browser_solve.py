@@ -4,15 +4,17 @@ headless; and how much memory one training session adds to the server.
     PYTHONPATH=. python bench/browser_solve.py              # seeds 0 1 2
     PYTHONPATH=. python bench/browser_solve.py --seeds 4 --extra 60
 
-Headless, per seed: ``time_to_solve.ours`` (the fast preset, evaluation every 500 env
-steps on 10 fixed starts: the page's own settings), i.e. the training clock at the
-first evaluation with a mean return >= -200. In Debian's Chromium: a server of its own
-(``streamlit run app.py`` on loopback) is warmed up by one visit to the home page and
-one to the DDPG page; then, per seed, a fresh tab opens /ddpg, types the seed, and the
-clock runs from the click on Train until the page shows "Solved"; the tab trains on for
---extra seconds and is closed. The server's RSS is sampled every 0.1 s throughout.
-Prints, per seed, both times and their ratio, and the RSS before the tab, its peak and
-the growth.
+A server of its own (``streamlit run app.py`` on loopback) is warmed up in Debian's
+Chromium by one visit to the home page and one to the DDPG page. Then, per seed, one
+after the other (this machine's speed drifts within minutes):
+- headless, ``time_to_solve.ours`` (the fast preset, evaluation every 500 env steps on
+  10 fixed starts: the page's own settings), i.e. the training clock at the first
+  evaluation with a mean return >= -200;
+- in the browser, a fresh tab opens /ddpg and types the seed, and the page's own clock
+  runs from the click on Train to the first frame that shows "Solved" (``PAGE_CLOCK``);
+  the tab trains on for --extra seconds and is closed.
+The server's RSS is sampled every 0.1 s throughout. Prints, per seed, both times and
+their ratio, and the RSS before the tab, its peak and the growth.
 """
 
 from __future__ import annotations
@@ -21,7 +23,6 @@ import argparse
 import statistics
 import tempfile
 import threading
-import time
 from pathlib import Path
 
 from bench.appserver import RUNNING, learner_browser, rss_mb, running_app, visit_home
@@ -64,17 +65,36 @@ def open_ddpg(browser, url: str, seed: int):
     return page
 
 
+# The page's own clock: from the click event to the first frame that paints the solve
+# message. (Playwright's wait for the message polls ever more slowly, up to every 0.5 s,
+# and its click returns some 0.1 s after the event: neither is what a learner sees.)
+PAGE_CLOCK = """solved => {
+    window.pageClock = {};
+    document.addEventListener("click", () => { window.pageClock.clicked = performance.now(); },
+                              {capture: true, once: true});
+    new MutationObserver((_, observer) => {
+        const alert = document.querySelector('[data-testid="stAlertContentSuccess"]');
+        if (alert && alert.textContent.includes(solved)) {
+            observer.disconnect();
+            requestAnimationFrame(() => { window.pageClock.shown = performance.now(); });
+        }
+    }).observe(document.body, {childList: true, subtree: true, characterData: true});
+}"""
+
+
 def browser_time(browser, url: str, seed: int, extra_s: float, rss: PeakRss) -> dict:
     """Seconds from the Train click to "Solved" on the page, and the RSS it took."""
     page = open_ddpg(browser, url, seed)
     before = rss.reset()
+    page.evaluate(PAGE_CLOCK, SOLVED)
     page.get_by_role("button", name="Train", exact=True).click()
-    clicked = time.perf_counter()
     # a CSS selector first: matching text over the whole page at every poll costs the
     # browser CPU that the page's own drawing needs
     solved = page.locator('[data-testid="stAlertContentSuccess"]', has_text=SOLVED)
     solved.wait_for(timeout=300_000)
-    seconds = time.perf_counter() - clicked
+    page.wait_for_function("window.pageClock.shown !== undefined")
+    clock = page.evaluate("window.pageClock")
+    seconds = (clock["shown"] - clock["clicked"]) / 1000
     text = solved.inner_text()
     page.wait_for_timeout(1_000 * extra_s)
     steps = page.locator('[data-testid="stMetricValue"]').first.inner_text()
@@ -88,7 +108,6 @@ def main() -> None:
     parser.add_argument("--extra", type=float, default=30, help="training after the solve (s)")
     args = parser.parse_args()
     set_torch_threads(1)
-    headless = {seed: ours(seed, 20_000, {}) for seed in args.seeds}
     log = Path(tempfile.gettempdir()) / "browser_solve.log"
     with running_app(log) as server, learner_browser() as browser:
         visit_home(browser, server.url)
@@ -97,7 +116,8 @@ def main() -> None:
         rss = PeakRss(server.pid)
         ratios = []
         for seed in args.seeds:
-            steps, head_s = headless[seed]
+            # headless just before the browser: this machine's speed drifts within minutes
+            steps, head_s = ours(seed, 20_000, {})
             row = browser_time(browser, server.url, seed, args.extra, rss)
             ratios.append(row["seconds"] / head_s)
             print(

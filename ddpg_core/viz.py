@@ -498,5 +498,10 @@ def episode_gif(
     sim_ms = 1000 * scene.dt * kept.step  # simulated time per frame
     frame_ms = round(max(GIF_MIN_FRAME_MS, min(sim_ms, 1000 * max_s / len(frames))))
     out = io.BytesIO()
-    frames[0].save(out, "GIF", save_all=True, append_images=frames[1:], duration=frame_ms, loop=0)
+    # optimize=False: every frame shares the palette above, so Pillow's search for unused
+    # colours (a histogram per frame, two thirds of the time) would only make the file larger
+    frames[0].save(
+        out, "GIF", save_all=True, append_images=frames[1:], duration=frame_ms, loop=0,
+        optimize=False,
+    )  # fmt: skip
     return out.getvalue(), sim_ms / frame_ms

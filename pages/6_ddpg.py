@@ -11,13 +11,13 @@ from ddpg_core.envs import BALANCE_ID, SWINGUP_ID
 from ddpg_core.noise import OrnsteinUhlenbeckNoise
 from ddpg_core.trainer import Trainer, solve_threshold
 from ddpg_core.ui import (
+    Drawing,
     Knob,
     Step,
     equation_beside_code,
     knob_widget,
     knob_widgets,
     live_chart,
-    live_run,
     live_trainer,
     make_config,
     pseudocode_beside_code,
@@ -46,9 +46,10 @@ KNOBS = (
 )
 NOISES = {"ou": "Ornstein-Uhlenbeck", "gaussian": "Gaussian"}
 REPLAY_S = 5.0  # longest replay of an episode, in seconds
-# while training, the charts under the returns are made again at most this often (each
-# costs the browser ~0.1 s to redraw; the returns chart is made again at every episode)
-DIAGNOSTICS_S = 2.0
+# While training, the returns and the replay redraw every second, and the charts under them
+# every DIAGNOSTICS_S seconds (each costs the browser ~0.1 s to redraw, and the server's
+# Python, which the trainer shares, a few ms to send even unchanged).
+RETURNS_S, DIAGNOSTICS_S = 1.0, 2.0
 
 st.title("6 · DDPG: Deep Deterministic Policy Gradient")
 st.markdown(
@@ -91,11 +92,9 @@ def build(cfg) -> Trainer:
 
 
 # ---------------------------------------------------------------------- the run
-def render(trainer: Trainer) -> None:
-    """The charts, each made again only when what it shows has changed (see live_chart)."""
+def returns_and_replay(trainer: Trainer) -> None:
+    """The returns chart (made again only at a new episode or evaluation) and the replay."""
     history, run = trainer.history, id(trainer)
-    logged = (run, len(history.metrics.get("step", ())))
-    pace = DIAGNOSTICS_S if live_run("ddpg").running else 0.0  # after Step or Pause: all new
     left, right = st.columns([3, 2])
     with left:
         live_chart("ddpg.returns", (run, len(history.episodes), len(history.evals)),
@@ -106,6 +105,12 @@ def render(trainer: Trainer) -> None:
     )
     with right:
         replay(trainer)
+
+
+def diagnostics(trainer: Trainer) -> None:
+    """What the critic, the losses, the targets and the noise do, and both networks' maps."""
+    history, run = trainer.history, id(trainer)
+    logged = (run, len(history.metrics.get("step", ())))
     charts = (
         (viz.q_vs_mc_chart, (run, len(history.evals)), "If the critic is right, its prediction "
          "lies on the return actually collected from the same states (the paper's figure 3 asks "
@@ -121,9 +126,9 @@ def render(trainer: Trainer) -> None:
     for i in range(0, len(charts), 2):
         for col, (chart, token, caption) in zip(st.columns(2), charts[i : i + 2], strict=True):
             with col:
-                live_chart(f"ddpg.{chart.__name__}", token, partial(chart, history), pace)
+                live_chart(f"ddpg.{chart.__name__}", token, partial(chart, history))
             col.caption(caption)
-    heatmaps(trainer, pace)
+    heatmaps(trainer)
 
 
 def replay(trainer: Trainer) -> None:
@@ -147,10 +152,9 @@ def replay(trainer: Trainer) -> None:
     st.image(gif, caption=caption)
 
 
-def heatmaps(trainer: Trainer, pace: float) -> None:
-    """Actor and critic on a grid of states, drawn anew at most every ``pace`` seconds."""
-    maps = session_memo("ddpg.maps", (id(trainer), trainer.steps),
-                        lambda: map_figures(trainer), pace)  # fmt: skip
+def heatmaps(trainer: Trainer) -> None:
+    """Actor and critic on a grid of states, drawn anew when the networks have changed."""
+    maps = session_memo("ddpg.maps", (id(trainer), trainer.steps), lambda: map_figures(trainer))
     for col, name, figure in zip(st.columns(2), ("mu", "q"), maps, strict=True):
         col.plotly_chart(figure, key=f"ddpg.{name}_map")
     note = viz.ANGLE_GRIDS[env_id].note
@@ -182,7 +186,7 @@ if config is not None:
         "ddpg",
         build,
         config,
-        render,
+        [Drawing(returns_and_replay, RETURNS_S), Drawing(diagnostics, DIAGNOSTICS_S)],
         settings={"environment": ENVS[env_id], "preset": preset, "seed": seed},
     )
 

@@ -228,6 +228,36 @@ def test_failures_become_messages_not_tracebacks(fail, message):
         assert at.button(key="t.train").disabled and not at.button(key="t.reset").disabled
 
 
+def _drawings_script() -> None:
+    import streamlit as st
+
+    from ddpg_core.agents import get_algo
+    from ddpg_core.trainer import Trainer
+    from ddpg_core.ui import Drawing, live_trainer
+
+    def build(cfg):
+        return Trainer("ddpg", cfg, "Pendulum-v1", 0, eval_episodes=1)
+
+    def broken(trainer):
+        raise KeyError("missing chart")
+
+    drawings = [Drawing(lambda t: st.write(f"fast {t.steps}"), 1.0), Drawing(broken, 2.0),
+                Drawing(lambda t: st.write(f"slow {t.steps}"), 3.0)]  # fmt: skip
+    live_trainer("t", build, get_algo("ddpg").config(learning_starts=50), drawings, step_size=20)
+
+
+def test_each_drawing_draws_in_order_and_one_failing_leaves_the_others():
+    at = AppTest.from_function(_drawings_script, default_timeout=30)
+    at.run()
+    at.button(key="t.step").click().run()
+    assert not at.exception
+    assert [m.value for m in at.markdown if m.value.startswith(("fast", "slow"))] == [
+        "fast 20",
+        "slow 20",
+    ]
+    assert [e.value for e in at.error] == ["Could not draw the charts: 'missing chart'"]
+
+
 def test_the_panel_says_when_and_how_fast_the_task_was_solved(ddpg):
     trainer = ddpg.session_state["live_trainer.ddpg"].trainer
     trainer.history.evals += [
@@ -261,8 +291,8 @@ def _chart_script() -> None:
     from ddpg_core.ui import live_chart
 
     made = st.session_state.setdefault("made", [])
-    token, every = st.session_state.get("token", 0), st.session_state.get("every", 0.0)
-    live_chart("c", token, lambda: made.append(token) or go.Figure(go.Scatter(y=[token])), every)
+    token = st.session_state.get("token", 0)
+    live_chart("c", token, lambda: made.append(token) or go.Figure(go.Scatter(y=[token])))
 
 
 def test_a_live_chart_is_made_again_only_when_what_it_shows_changed():
@@ -272,8 +302,5 @@ def test_a_live_chart_is_made_again_only_when_what_it_shows_changed():
     assert at.session_state["made"] == [0]
     at.session_state["token"] = 1
     at.run()
-    assert at.session_state["made"] == [0, 1]
-    at.session_state["token"], at.session_state["every"] = 2, 60.0
-    at.run()  # changed, but made less than a minute ago: wait
     assert at.session_state["made"] == [0, 1]
     assert len(at.get("plotly_chart")) == 1

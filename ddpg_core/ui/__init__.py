@@ -11,10 +11,18 @@ from ddpg_core.ui.code import (
     show_source,
     source_excerpt,
 )
-from ddpg_core.ui.live import LiveRun, live_chart, live_run, live_trainer, session_memo
+from ddpg_core.ui.live import (
+    Drawing,
+    LiveRun,
+    live_chart,
+    live_run,
+    live_trainer,
+    session_memo,
+)
 from ddpg_core.ui.widgets import Knob, knob_widget, knob_widgets, label, make_config
 
 __all__ = [
+    "Drawing",
     "Knob",
     "LiveRun",
     "Step",

@@ -3,22 +3,24 @@
 One ``Trainer`` per browser session and page lives in ``st.session_state`` (never in
 ``st.cache_resource``: that is shared by every user). Train starts a worker thread that
 calls ``trainer.run(budget_s=CHUNK_S)`` over and over, a fragment that redraws the
-metrics every ``run_every`` seconds, and a second fragment that redraws the page's charts
-every ``draw_every`` seconds (plotly redrawing a chart costs the browser tens of
-milliseconds, CPU the trainer shares on a small machine); drawing and training take
-turns on the run's lock, so the charts never see half an update, and training does not
-wait for the browser. Pause stops the worker after its chunk; Step trains one fixed
-chunk in the script itself (and is what AppTest presses: fragments do not tick there);
-Reset builds a fresh trainer. A worker stops when its tab disconnects (closed), or when
-its page has not drawn for ``ORPHAN_S`` seconds (a tab the browser put to sleep, or a
-server too busy to draw: with a class of learners the pages keep refreshing, and each
-trainer trains as fast as its page can watch); the page starts it again when it draws.
-Training this way does not wait for the browser: a browser that draws slowly (but at
-least once every ``ORPHAN_S`` seconds) gets fewer drawings, not less training. Knob
-changes reach the running agent through ``trainer.set_config``; changing a structural
-knob (network size, buffer, environment...) builds a fresh trainer and says so with an
-``st.info``. A diverged run shows ``history.reason`` in an ``st.error``; any
-other failure becomes an ``st.error`` too, never a traceback.
+metrics every ``run_every`` seconds, and a fragment per ``Drawing`` of the page that
+redraws its charts every ``Drawing.every_s`` seconds. Plotly redrawing a chart costs the
+browser tens of milliseconds and the server's Python a few to send, CPU the trainer
+shares on a small machine: charts that change slowly belong in a slower drawing. Drawing
+and training take turns on the run's lock, so the charts never see half an update.
+
+Pause stops the worker after its chunk; Step trains one fixed chunk in the script itself
+(and is what AppTest presses: fragments do not tick there); Reset builds a fresh trainer.
+A worker stops when its tab disconnects (closed), or when its page has not drawn for
+``ORPHAN_S`` seconds (a tab the browser put to sleep, or a server too busy to draw: with
+a class of learners the pages keep refreshing, and each trainer trains as fast as its
+page can watch); the page starts it again when it draws. Training does not wait for the
+browser: a browser that draws slowly (but at least once every ``ORPHAN_S`` seconds) gets
+fewer drawings, not less training. Knob changes reach the running agent through
+``trainer.set_config``; changing a structural knob (network size, buffer,
+environment...) builds a fresh trainer and says so with an ``st.info``. A diverged run
+shows ``history.reason`` in an ``st.error``; any other failure becomes an ``st.error``
+too, never a traceback.
 
 Usage, on a lesson page::
 
@@ -36,18 +38,21 @@ Usage, on a lesson page::
     def build(cfg):  # called again on Reset and when a structural knob changes
         return Trainer("dqn", cfg, env_id, seed=0, eval_every=1000, eval_episodes=5)
 
-    def render(trainer):  # drawn under the metrics at every redraw
+    def render(trainer):  # drawn under the metrics, every DRAW_S seconds while training
         st.plotly_chart(viz.returns_chart(trainer.history), key="dqn.returns")
 
     if config is not None:
         live_trainer("dqn", build, config, render, settings={"environment": env_id})
+
+A page with charts that change at different paces passes ``Drawing``s instead, drawn in
+order: ``[Drawing(returns, 1.0), Drawing(diagnostics, 2.0)]``.
 
 The metrics are labelled **Env steps**, **Episodes**, **Last episode return** and
 **Eval return**; the buttons have keys ``<key>.train``, ``<key>.pause``, ``<key>.step``
 and ``<key>.reset``. ``live_run(key)`` gives the page's ``LiveRun`` (trainer, running,
 error) outside the panel; ``session_memo(key, token, make, min_interval_s)`` keeps a
 costly drawing (an episode's replay) across redraws until ``token`` changes, and
-``live_chart(key, token, make, min_interval_s)`` does the same for a plotly chart.
+``live_chart(key, token, make)`` does the same for a plotly chart.
 """
 
 from __future__ import annotations
@@ -57,10 +62,10 @@ import logging
 import os
 import threading
 import time
-from collections.abc import Callable, Hashable, Iterator, Mapping
+from collections.abc import Callable, Hashable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import partial
-from typing import Any, TypeVar
+from typing import Any, NamedTuple, TypeVar
 
 import streamlit as st
 from streamlit.runtime import Runtime
@@ -73,6 +78,7 @@ from ddpg_core.ui.widgets import label
 set_torch_threads(1)  # small networks: one intra-op thread is fastest, and sessions share cores
 _LOG = logging.getLogger(__name__)
 CHUNK_S = 0.05  # one chunk of a worker; its run's lock is free for the page between chunks
+DRAW_S = 1.0  # while training, a plain render redraws this often (a Drawing sets its own)
 # A worker whose page has not drawn for this long stops until the next drawing: a tab the
 # browser put to sleep, or a server so busy that its pages cannot draw (drawing goes first).
 ORPHAN_S = 3.0
@@ -83,6 +89,13 @@ _TRAINING_SLOTS = threading.BoundedSemaphore(os.cpu_count() or 1)
 T = TypeVar("T")
 Build = Callable[[Any], Trainer]
 Render = Callable[[Trainer], None]
+
+
+class Drawing(NamedTuple):
+    """A part of a page drawn from its trainer: again every ``every_s`` s while training."""
+
+    render: Render
+    every_s: float = DRAW_S
 
 
 @dataclass
@@ -118,11 +131,10 @@ def live_trainer(
     key: str,
     build: Build,
     config: Any,
-    render: Render | None = None,
+    render: Render | Sequence[Drawing] = (),
     *,
     settings: Mapping[str, Any] | None = None,
     run_every: float = 0.5,
-    draw_every: float = 1.0,
     step_size: int = 200,
 ) -> Trainer | None:
     """Buttons, metrics and ``render(trainer)`` for the page's trainer; returns that trainer.
@@ -130,9 +142,9 @@ def live_trainer(
     ``key`` names the trainer (unique per page). ``build(config)`` makes a Trainer.
     ``settings``: anything besides the config whose change needs a new run, by the name a
     learner knows it ({"environment": env_id}). While training, the metrics redraw every
-    ``run_every`` seconds (0.5: twice a second) and ``render`` every ``draw_every``
-    seconds (charts cost the browser far more than metrics; ``live_chart`` keeps the ones
-    that did not change); Step runs ``step_size`` env steps.
+    ``run_every`` seconds (0.5: twice a second) and ``render`` every ``DRAW_S`` seconds, or
+    each ``Drawing`` at its own pace (charts cost the browser far more than metrics;
+    ``live_chart`` keeps the ones that did not change); Step runs ``step_size`` env steps.
     """
     run = _sync(key, build, config, dict(settings or {}))
     if run.notice:
@@ -141,8 +153,9 @@ def live_trainer(
     _controls(key, run, build, step_size)
     ticking = run.running
     st.fragment(_panel, run_every=run_every if ticking else None)(key, ticking)
-    if render is not None:
-        st.fragment(_drawing, run_every=draw_every if ticking else None)(key, render)
+    for drawing in [Drawing(render)] if callable(render) else render:
+        every = drawing.every_s if ticking else None
+        st.fragment(_drawing, run_every=every)(key, drawing.render)
     return run.trainer
 
 
@@ -165,15 +178,12 @@ def session_memo(
     return held[2]
 
 
-def live_chart(
-    key: str, token: Hashable, make: Callable[[], Any], min_interval_s: float = 0.0
-) -> None:
+def live_chart(key: str, token: Hashable, make: Callable[[], Any]) -> None:
     """``st.plotly_chart(make())``, the figure made again only when ``token`` (what it
-    shows: a count of episodes, of evaluations...) changes, and then at most once every
-    ``min_interval_s`` seconds. The browser redraws a chart only when its figure changed,
-    at tens of milliseconds a chart, so a page redrawing many charts keeps the ones that
-    did not change as they are."""
-    st.plotly_chart(session_memo(key, token, make, min_interval_s), key=key)
+    shows: a count of episodes, of evaluations...) changes. The browser redraws a chart
+    only when its figure changed, at tens of milliseconds a chart, so a page redrawing
+    many charts keeps the ones that did not change as they are."""
+    st.plotly_chart(session_memo(key, token, make), key=key)
 
 
 # ------------------------------------------------------------------- state
@@ -323,7 +333,7 @@ def _panel(key: str, ticking: bool) -> None:
 
 
 def _drawing(key: str, render: Render) -> None:
-    """The second fragment: the page's charts, every ``draw_every`` s while ticking."""
+    """A fragment per Drawing: the page's charts, every ``Drawing.every_s`` s while ticking."""
     run = live_run(key)
     with run.turn():
         if run.trainer is None:
