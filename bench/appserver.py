@@ -8,6 +8,7 @@ process's memory.
         visit_home(browser, server.url)   # app.py's navigation has run once
         ...
         server.rss_mb()                    # the server's resident memory now
+        cpu_s(server.pid)                  # the CPU seconds it has used so far
 """
 
 from __future__ import annotations
@@ -140,3 +141,10 @@ def rss_mb(pid: int) -> float:
     with open(f"/proc/{pid}/status") as f:
         line = next(line for line in f if line.startswith("VmRSS:"))
     return int(line.split()[1]) / 1024
+
+
+def cpu_s(pid: int) -> float:
+    """User + system CPU seconds the process has used (``/proc/<pid>/stat``)."""
+    with open(f"/proc/{pid}/stat") as f:
+        fields = f.read().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")

@@ -35,7 +35,15 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from urllib.parse import urlparse
 
-from bench.appserver import VIEWPORT, chromium, rss_mb, running_app, visit_home, wait_healthy
+from bench.appserver import (
+    VIEWPORT,
+    chromium,
+    cpu_s,
+    rss_mb,
+    running_app,
+    visit_home,
+    wait_healthy,
+)
 
 LOOPBACK = {"127.0.0.1", "localhost", "::1"}
 SAMPLE_S = 0.25
@@ -89,13 +97,6 @@ def listening_pid(port: int) -> int:
         except OSError:  # processes of other users, or gone meanwhile
             continue
     raise SystemExit(f"no process of this user listens on port {port}")
-
-
-def cpu_s(pid: int) -> float:
-    """User + system CPU seconds the process has used (/proc/<pid>/stat)."""
-    with open(f"/proc/{pid}/stat") as f:
-        fields = f.read().rsplit(")", 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
 def machine_cpu_s() -> tuple[float, float]:

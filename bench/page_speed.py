@@ -18,24 +18,16 @@ slowdown (window / headless), and the cores Chromium and the server used.
 from __future__ import annotations
 
 import argparse
-import os
 import tempfile
 import time
 from pathlib import Path
 
-from bench.appserver import learner_browser, running_app, visit_home
+from bench.appserver import cpu_s, learner_browser, running_app, visit_home
 from bench.browser_solve import open_ddpg
 from ddpg_core.agents import get_algo
 from ddpg_core.trainer import Trainer, set_torch_threads
 
-TICKS = os.sysconf("SC_CLK_TCK")
 START_AFTER = 800  # env steps: past the 500 random warm-up steps and the first evaluation
-
-
-def cpu_seconds(pid: int) -> float:
-    """User plus system CPU time of one process, in seconds."""
-    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / TICKS
 
 
 def chromium_cpu_seconds() -> float:
@@ -44,7 +36,7 @@ def chromium_cpu_seconds() -> float:
     for entry in Path("/proc").iterdir():
         try:
             if entry.name.isdigit() and "chrom" in (entry / "comm").read_text():
-                total += cpu_seconds(int(entry.name))
+                total += cpu_s(int(entry.name))
         except OSError:  # a process that ended meanwhile
             continue
     return total
@@ -70,11 +62,11 @@ def window(browser, server, seconds: float) -> str:
     while env_steps(page) < START_AFTER:
         page.wait_for_timeout(200)
     start, chromium, served, began = (
-        env_steps(page), chromium_cpu_seconds(), cpu_seconds(server.pid), time.perf_counter()
+        env_steps(page), chromium_cpu_seconds(), cpu_s(server.pid), time.perf_counter()
     )  # fmt: skip
     page.wait_for_timeout(1_000 * seconds)
     end, wall = env_steps(page), time.perf_counter() - began
-    chromium, served = chromium_cpu_seconds() - chromium, cpu_seconds(server.pid) - served
+    chromium, served = chromium_cpu_seconds() - chromium, cpu_s(server.pid) - served
     page.close()
     head = headless_seconds(0, start, end)
     return (
