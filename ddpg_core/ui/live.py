@@ -5,9 +5,9 @@ One ``Trainer`` per browser session and page lives in ``st.session_state`` (neve
 calls ``trainer.run(budget_s=CHUNK_S)`` over and over, a fragment that redraws the
 metrics every ``run_every`` seconds, and a fragment per ``Drawing`` of the page that
 redraws its charts every ``Drawing.every_s`` seconds. Plotly redrawing a chart costs the
-browser tens of milliseconds and the server's Python a few to send, CPU the trainer
-shares on a small machine: charts that change slowly belong in a slower drawing. Drawing
-and training take turns on the run's lock, so the charts never see half an update.
+browser up to 0.1 s and the server's Python a few ms to send, CPU the trainer shares on
+a small machine: charts that change slowly belong in a slower drawing. Drawing and
+training take turns on the run's lock, so the charts never see half an update.
 
 Pause stops the worker after its chunk; Step trains one fixed chunk in the script itself
 (and is what AppTest presses: fragments do not tick there); Reset builds a fresh trainer.
