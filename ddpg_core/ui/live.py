@@ -181,8 +181,8 @@ def session_memo(
 def live_chart(key: str, token: Hashable, make: Callable[[], Any]) -> None:
     """``st.plotly_chart(make())``, the figure made again only when ``token`` (what it
     shows: a count of episodes, of evaluations...) changes. The browser redraws a chart
-    only when its figure changed, at tens of milliseconds a chart, so a page redrawing
-    many charts keeps the ones that did not change as they are."""
+    only when its figure changed, at up to 0.1 s a chart here, so a page redrawing many
+    charts keeps the ones that did not change as they are."""
     st.plotly_chart(session_memo(key, token, make), key=key)
 
 
