@@ -30,7 +30,13 @@ EPISODE_COLOR, EVAL_COLOR, THRESHOLD_COLOR = "#9aa5b1", "#d62728", "#2ca02c"
 Q_COLOR, MC_COLOR = "#1f77b4", "#ff7f0e"
 
 
-MARGIN = dict(l=10, r=10, t=50, b=10)
+# Fixed margins, wide enough for tick labels such as "-1,500" beside an axis title, and for
+# the title with the legend under it. Plotly's automatic margins (its template's default)
+# measure every tick label in the browser and then draw the chart a second time: fixed ones
+# cut the browser's plotly time by about 40 % (BENCHMARKS.md, "Fixed chart margins").
+MARGIN = dict(l=70, r=20, t=80, b=55, autoexpand=False)
+COLORBAR_MARGIN = MARGIN | dict(r=100)
+AXIS = dict(automargin=False, ticklabeloverflow="allow")
 LEGEND = dict(orientation="h", yanchor="bottom", y=1.0, x=0)
 
 
@@ -44,6 +50,7 @@ def _figure(
     call; handing it everything at once is about ten times faster, and the live pages
     draw ten figures per refresh. ``note`` is a centred text for an empty chart;
     ``xaxis``/``yaxis`` entries are merged into the titled axes; the rest goes to layout.
+    Every axis (``yaxis2`` too) gets ``AXIS``: no automatic margins.
     """
     base = {
         "title": {"text": title}, "height": height, "margin": MARGIN, "legend": LEGEND,
@@ -53,7 +60,10 @@ def _figure(
     }  # fmt: skip
     if note:
         layout["annotations"] = [*layout.get("annotations", ()), _centred(note)]
-    return go.Figure(data=traces, layout=base | layout)
+    merged = base | layout
+    for name in [name for name in merged if name.startswith(("xaxis", "yaxis"))]:
+        merged[name] = AXIS | merged[name]
+    return go.Figure(data=traces, layout=merged)
 
 
 def _centred(text: str) -> dict:
@@ -198,7 +208,8 @@ def heatmap(
     )  # fmt: skip
     if zrange is not None:
         trace.update(zmin=zrange[0], zmax=zrange[1])
-    return _figure([trace, *overlays], title, x_title, y_title, height=340, **layout)
+    return _figure([trace, *overlays], title, x_title, y_title, height=340,
+                   **{"margin": COLORBAR_MARGIN} | layout)  # fmt: skip
 
 
 @dataclass(frozen=True)

@@ -145,6 +145,8 @@ def live_trainer(
     ``run_every`` seconds (0.5: twice a second) and ``render`` every ``DRAW_S`` seconds, or
     each ``Drawing`` at its own pace (charts cost the browser far more than metrics;
     ``live_chart`` keeps the ones that did not change); Step runs ``step_size`` env steps.
+    Even a run of the metrics alone costs this machine's browser ~0.1 s of its main thread
+    on a long lesson (``bench/page_speed.py --profile``), so none ticks faster than 0.5 s.
     """
     run = _sync(key, build, config, dict(settings or {}))
     if run.notice:
