@@ -108,11 +108,11 @@ def _part(sample: int, nodes: dict, parent: dict) -> str:
 
 def window(browser, server, seconds: float, profile: bool) -> str:
     page = open_ddpg(browser, server.url, 0)
-    cdp = page.context.new_cdp_session(page)
+    cdp = page.context.new_cdp_session(page) if profile else None
     page.get_by_role("button", name="Train", exact=True).click()
     while env_steps(page) < START_AFTER:
         page.wait_for_timeout(200)
-    if profile:
+    if cdp:
         cdp.send("Profiler.enable")
         cdp.send("Profiler.start")
     start, chromium, served, threads, began = (
@@ -123,7 +123,7 @@ def window(browser, server, seconds: float, profile: bool) -> str:
     end, wall = env_steps(page), time.perf_counter() - began
     chromium, served = chromium_cpu_seconds() - chromium, cpu_s(server.pid) - served
     worker_cpu, worker_wait = busiest_thread(threads, thread_times(server.pid))
-    split = main_thread_split(cdp.send("Profiler.stop")["profile"]) if profile else ""
+    split = main_thread_split(cdp.send("Profiler.stop")["profile"]) if cdp else ""
     page.close()
     head, head_cpu = headless_seconds(0, start, end)
     return (
