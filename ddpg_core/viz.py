@@ -67,7 +67,9 @@ def _figure(
 
 
 def _centred(text: str) -> dict:
-    return dict(text=text, showarrow=False, xref="paper", yref="paper", x=0.5, y=0.5)
+    """A note for an empty figure, centred across it and above its middle, where an empty
+    returns chart draws its solve line."""
+    return dict(text=text, showarrow=False, xref="paper", yref="paper", x=0.5, y=0.75)
 
 
 def scatter(x, y, name: str, mode: str = "lines", **style) -> dict:

@@ -84,7 +84,9 @@ TASKS = {
         "their velocities (4 numbers). Action: the force on the cart, in [−3, 3]. Reward: +1 "
         "for every step the pole stays within 0.2 rad of upright; the episode ends when it "
         "falls, or after 1,000 steps, so 1,000 is the best return. With the fast preset DDPG "
-        "usually balances it after 10,000 to 15,000 steps, about a minute of training time."
+        "first balances it for all 1,000 steps after about 6,000 steps (some 15 s of training "
+        "here), then loses it again now and then: watch the greedy evaluations jump between "
+        "1,000 and about 100. That instability is typical of DDPG."
     ),
     "InvertedDoublePendulum-v5": (
         "Two poles stacked on a cart (9 observations, 1 action in [−1, 1]). Reward: 10 per "
