@@ -65,6 +65,11 @@ def open_ddpg(browser, url: str, seed: int):
     return page
 
 
+def env_steps(page) -> int:
+    """The page's "Env steps" metric, the first of the live panel."""
+    return int(page.locator('[data-testid="stMetricValue"]').first.inner_text().replace(",", ""))
+
+
 # The page's own clock: from the click event to the first frame that paints the solve
 # message. (Playwright's wait for the message polls ever more slowly, up to every 0.5 s,
 # and its click returns some 0.1 s after the event: neither is what a learner sees.)
@@ -97,7 +102,7 @@ def browser_time(browser, url: str, seed: int, extra_s: float, rss: PeakRss) -> 
     seconds = (clock["shown"] - clock["clicked"]) / 1000
     text = solved.inner_text()
     page.wait_for_timeout(1_000 * extra_s)
-    steps = page.locator('[data-testid="stMetricValue"]').first.inner_text()
+    steps = env_steps(page)
     page.close()
     return {"seconds": seconds, "text": text, "before": before, "peak": rss.peak, "steps": steps}
 
@@ -123,7 +128,7 @@ def main() -> None:
             print(
                 f"seed {seed}: headless solved at {steps} steps in {head_s:.2f} s; browser "
                 f"{row['seconds']:.2f} s from the Train click ({ratios[-1]:.2f}x); page said "
-                f"{row['text']!r}; {row['steps']} env steps after {args.extra:.0f} s more; "
+                f"{row['text']!r}; {row['steps']:,} env steps after {args.extra:.0f} s more; "
                 f"server RSS {row['before']:.0f} MB before the tab, peak {row['peak']:.0f} MB "
                 f"(+{row['peak'] - row['before']:.0f} MB)"
             )

@@ -33,7 +33,7 @@ import time
 from pathlib import Path
 
 from bench.appserver import cpu_s, learner_browser, running_app, visit_home
-from bench.browser_solve import open_ddpg
+from bench.browser_solve import env_steps, open_ddpg
 from ddpg_core.agents import get_algo
 from ddpg_core.trainer import Trainer, set_torch_threads
 
@@ -50,10 +50,6 @@ def chromium_cpu_seconds() -> float:
         except OSError:  # a process that ended meanwhile
             continue
     return total
-
-
-def env_steps(page) -> int:
-    return int(page.locator('[data-testid="stMetricValue"]').first.inner_text().replace(",", ""))
 
 
 def headless_seconds(seed: int, start: int, end: int) -> tuple[float, float]:

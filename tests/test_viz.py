@@ -90,11 +90,12 @@ def test_heatmap_keeps_axes_and_grid():
 def test_charts_have_fixed_margins_on_every_axis_and_room_for_a_colour_bar():
     """Automatic margins make the browser measure every label and draw a chart twice."""
     heat = viz.heatmap([1, 2], [1, 2], np.eye(2), "t", "x", "y")
-    for fig in (viz.losses_chart(_history()), viz.returns_chart(History()), heat):
+    losses = viz.losses_chart(_history())
+    for fig in (losses, viz.returns_chart(History()), heat):
         axes = [fig.layout[name] for name in fig.layout if name.startswith(("xaxis", "yaxis"))]
         assert len(axes) >= 2 and all(axis.automargin is False for axis in axes)
         assert fig.layout.margin.autoexpand is False
-    assert len([n for n in viz.losses_chart(_history()).layout if n.startswith("yaxis")]) == 2
+    assert len([name for name in losses.layout if name.startswith("yaxis")]) == 2
     assert heat.layout.margin.r > viz.MARGIN["r"] + 50  # the colour bar sits in the margin
 
 
