@@ -51,9 +51,24 @@ def free_port() -> int:
 
 
 @contextlib.contextmanager
-def running_app(log: Path, *flags: str) -> Iterator[AppServer]:
+def on_cpus(cpus: set[int] | None) -> Iterator[None]:
+    """Run the block, and every process it starts, on these CPUs only (None: on all)."""
+    if cpus is None:
+        yield
+        return
+    before = os.sched_getaffinity(0)
+    os.sched_setaffinity(0, cpus)
+    try:
+        yield
+    finally:
+        os.sched_setaffinity(0, before)
+
+
+@contextlib.contextmanager
+def running_app(log: Path, *flags: str, cpus: set[int] | None = None) -> Iterator[AppServer]:
     """``streamlit run app.py`` on a free loopback port (extra ``--server...`` flags may
-    follow); yields once it answers its health check; stops it afterwards."""
+    follow), on ``cpus`` if given; yields once it answers its health check; stops it
+    afterwards."""
     port = free_port()
     command = [
         sys.executable, "-m", "streamlit", "run", "app.py", "--server.headless", "true",
@@ -62,7 +77,7 @@ def running_app(log: Path, *flags: str) -> Iterator[AppServer]:
     ]  # fmt: skip
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     log.parent.mkdir(parents=True, exist_ok=True)
-    with open(log, "wb") as out:
+    with open(log, "wb") as out, on_cpus(cpus):
         server = subprocess.Popen(command, cwd=ROOT, env=env, stdout=out, stderr=subprocess.STDOUT)
     url = f"http://127.0.0.1:{port}"
     try:
@@ -107,18 +122,20 @@ def chromium():
 
 
 @contextlib.contextmanager
-def learner_browser():
+def learner_browser(cpus: set[int] | None = None):
     """Headless Chromium with a profile on disk, as a learner's own browser has: its disk
     cache and V8's code cache keep Streamlit's compiled scripts from one visit to the next.
     (``browser.new_context()`` is a private-mode context without them: every tab compiles
-    Streamlit's scripts again, 2-4 s of CPU on this machine.) Yields the BrowserContext."""
+    Streamlit's scripts again, 2-4 s of CPU on this machine.) Chromium and the processes it
+    starts run on ``cpus`` if given. Yields the BrowserContext."""
     from playwright.sync_api import sync_playwright
 
     with tempfile.TemporaryDirectory() as profile, sync_playwright() as pw:
-        context = pw.chromium.launch_persistent_context(
-            profile, executable_path=CHROMIUM, args=CHROMIUM_ARGS, headless=True,
-            viewport=VIEWPORT,
-        )  # fmt: skip
+        with on_cpus(cpus):
+            context = pw.chromium.launch_persistent_context(
+                profile, executable_path=CHROMIUM, args=CHROMIUM_ARGS, headless=True,
+                viewport=VIEWPORT,
+            )  # fmt: skip
         try:
             yield context
         finally:

@@ -3,6 +3,7 @@ headless; and how much memory one training session adds to the server.
 
     PYTHONPATH=. python bench/browser_solve.py              # seeds 0 1 2
     PYTHONPATH=. python bench/browser_solve.py --seeds 4 --extra 60
+    PYTHONPATH=. python bench/browser_solve.py --split-cores  # browser and server apart
 
 A server of its own (``streamlit run app.py`` on loopback) is warmed up in Debian's
 Chromium by one visit to the home page and one to the DDPG page. Then, per seed, one
@@ -15,6 +16,11 @@ after the other (this machine's speed drifts within minutes):
   the tab trains on for --extra seconds and is closed.
 The server's RSS is sampled every 0.1 s throughout. Prints, per seed, both times and
 their ratio, and the RSS before the tab, its peak and the growth.
+
+On this 2-core machine Chromium takes most of a core while the page trains, which the
+trainer then waits for. ``--split-cores`` puts the server (and the headless runs) on CPU 0
+and Chromium on CPU 1, as when a learner's browser runs on a machine of its own and the
+server gives each training session a core (``ddpg_core.ui.live``'s training slots).
 """
 
 from __future__ import annotations
@@ -25,7 +31,7 @@ import tempfile
 import threading
 from pathlib import Path
 
-from bench.appserver import RUNNING, learner_browser, rss_mb, running_app, visit_home
+from bench.appserver import RUNNING, learner_browser, on_cpus, rss_mb, running_app, visit_home
 from bench.time_to_solve import ours
 from ddpg_core.trainer import set_torch_threads
 
@@ -111,10 +117,17 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     parser.add_argument("--extra", type=float, default=30, help="training after the solve (s)")
+    parser.add_argument(
+        "--split-cores", action="store_true", help="server on CPU 0, Chromium on CPU 1"
+    )
     args = parser.parse_args()
     set_torch_threads(1)
     log = Path(tempfile.gettempdir()) / "browser_solve.log"
-    with running_app(log) as server, learner_browser() as browser:
+    server_cpus, browser_cpus = ({0}, {1}) if args.split_cores else (None, None)
+    with (
+        running_app(log, cpus=server_cpus) as server,
+        learner_browser(cpus=browser_cpus) as browser,
+    ):
         visit_home(browser, server.url)
         print(f"server RSS after the home page: {server.rss_mb():.0f} MB")
         open_ddpg(browser, server.url, 0).close()  # every import made, scripts cached
@@ -122,7 +135,8 @@ def main() -> None:
         ratios = []
         for seed in args.seeds:
             # headless just before the browser: this machine's speed drifts within minutes
-            steps, head_s = ours(seed, 20_000, {})
+            with on_cpus(server_cpus):
+                steps, head_s = ours(seed, 20_000, {})
             row = browser_time(browser, server.url, seed, args.extra, rss)
             ratios.append(row["seconds"] / head_s)
             print(
