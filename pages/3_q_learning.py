@@ -6,7 +6,14 @@ import streamlit as st
 from ddpg_core import value_viz, viz
 from ddpg_core.agents import QLearningAgent, get_algo
 from ddpg_core.trainer import Trainer, solve_threshold
-from ddpg_core.ui import Knob, equation_beside_code, knob_widgets, live_trainer, make_config
+from ddpg_core.ui import (
+    Knob,
+    equation_beside_code,
+    knob_widgets,
+    live_trainer,
+    make_config,
+    seed_input,
+)
 from ddpg_core.ui.entry import require_app_navigation
 
 require_app_navigation()
@@ -61,12 +68,12 @@ with st.sidebar:
         help="How many cells the angular velocity [-8, 8] is cut into. Changing it starts a "
         "new run.",
     )  # fmt: skip
-    seed = st.number_input("Seed", 0, 10_000, 0, key="q.seed", help="Same seed, same run.")
+    seed = seed_input("q")
 config = make_config("qlearning", obs_bins=(angle_bins, velocity_bins), **changes)
 
 
 def build(cfg) -> Trainer:
-    return Trainer("qlearning", cfg, ENV_ID, int(seed), eval_every=5_000, eval_episodes=5)
+    return Trainer("qlearning", cfg, ENV_ID, seed, eval_every=5_000, eval_episodes=5)
 
 
 # ---------------------------------------------------------------------- the run

@@ -12,6 +12,7 @@ from ddpg_core.ui import (
     knob_widgets,
     live_trainer,
     make_config,
+    seed_input,
 )
 from ddpg_core.ui.entry import require_app_navigation
 
@@ -68,12 +69,12 @@ with st.sidebar:
     if target_network:
         changes["target_update_every"] = knob_widget(base, COPY_EVERY, "dqn.copy_every")
     changes |= knob_widgets(base, KNOBS, "dqn")
-    seed = st.number_input("Seed", 0, 10_000, 0, key="dqn.seed", help="Same seed, same run.")
+    seed = seed_input("dqn")
 config = make_config("dqn", **changes)
 
 
 def build(cfg) -> Trainer:
-    return Trainer("dqn", cfg, ENV_ID, int(seed), eval_every=1_000, eval_episodes=5)
+    return Trainer("dqn", cfg, ENV_ID, seed, eval_every=1_000, eval_episodes=5)
 
 
 # ---------------------------------------------------------------------- the run

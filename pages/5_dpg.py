@@ -15,6 +15,7 @@ from ddpg_core.ui import (
     knob_widgets,
     live_trainer,
     make_config,
+    seed_input,
 )
 from ddpg_core.ui.entry import require_app_navigation
 
@@ -71,12 +72,12 @@ with st.sidebar:
     if targets:
         changes["tau"] = knob_widget(base, TAU, "dpg.tau")
     changes |= knob_widgets(base, KNOBS, "dpg")
-    seed = st.number_input("Seed", 0, 10_000, 0, key="dpg.seed", help="Same seed, same run.")
+    seed = seed_input("dpg")
 config = make_config("dpg", **changes)
 
 
 def build(cfg) -> Trainer:
-    return Trainer("dpg", cfg, ENV_ID, int(seed), eval_every=1_000, eval_episodes=5)
+    return Trainer("dpg", cfg, ENV_ID, seed, eval_every=1_000, eval_episodes=5)
 
 
 # ---------------------------------------------------------------------- the run

@@ -21,6 +21,7 @@ from ddpg_core.ui import (
     live_trainer,
     make_config,
     pseudocode_beside_code,
+    seed_input,
     session_memo,
 )
 from ddpg_core.ui.checkpoints import checkpoint_panel
@@ -82,13 +83,13 @@ with st.sidebar:
     if noise == "ou":
         changes["theta"] = knob_widget(base, Knob("theta", 0.0, 1.0, 0.05), f"{prefix}.theta")
     changes |= knob_widgets(base, KNOBS, prefix)
-    seed = st.number_input("Seed", 0, 10_000, 0, key="ddpg.seed", help="Same seed, same run.")
+    seed = seed_input("ddpg")
 config = make_config("ddpg", preset, **changes)
 
 
 def build(cfg) -> Trainer:
     # evaluation as bench/time_to_solve.py does it: every 500 steps, 10 fixed starts
-    return Trainer("ddpg", cfg, env_id, int(seed), record_states=True)
+    return Trainer("ddpg", cfg, env_id, seed, record_states=True)
 
 
 # ---------------------------------------------------------------------- the run

@@ -19,7 +19,7 @@ from ddpg_core.ui.live import (
     live_trainer,
     session_memo,
 )
-from ddpg_core.ui.widgets import Knob, knob_widget, knob_widgets, label, make_config
+from ddpg_core.ui.widgets import Knob, knob_widget, knob_widgets, label, make_config, seed_input
 
 __all__ = [
     "Drawing",
@@ -35,6 +35,7 @@ __all__ = [
     "live_trainer",
     "make_config",
     "pseudocode_beside_code",
+    "seed_input",
     "session_memo",
     "show_source",
     "source_excerpt",

@@ -115,6 +115,13 @@ def knob_widgets(config: Any, knobs: Sequence[Knob], key_prefix: str) -> dict[st
     return {k.field: knob_widget(config, k, f"{key_prefix}.{k.field}") for k in knobs}
 
 
+def seed_input(key_prefix: str) -> int:
+    """The seed of a lesson's trainer (widget key ``<key_prefix>.seed``)."""
+    return int(
+        st.number_input("Seed", 0, 10_000, 0, key=f"{key_prefix}.seed", help="Same seed, same run.")
+    )
+
+
 def make_config(algo: str, preset: str | None = None, **changes: Any) -> Any | None:
     """A validated config for ``algo``; on a bad value, an st.error saying why and None."""
     try:
