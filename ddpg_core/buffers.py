@@ -51,6 +51,8 @@ class ReplayBuffer:
         self.rng = np.random.default_rng(seed)
         self.pos = 0
         self.size = 0
+        self.added = 0  # transitions stored so far; those beyond capacity pushed out the oldest
+        self.last_idx = np.zeros(0, dtype=np.int64)  # slots of the latest minibatch
 
     @classmethod
     def for_env(cls, env: gym.Env, capacity: int, seed: int | None = None) -> ReplayBuffer:
@@ -73,6 +75,7 @@ class ReplayBuffer:
         self.truncated[i] = truncated
         self.pos = (i + 1) % self.capacity
         self.size = min(self.size + 1, self.capacity)
+        self.added += 1
 
     def sample(self, batch_size: int) -> Batch:
         """A uniform random minibatch (with replacement) of ``batch_size`` transitions."""
@@ -86,6 +89,7 @@ class ReplayBuffer:
         return self._gather((self.pos - n + np.arange(n)) % self.capacity)
 
     def _gather(self, idx: np.ndarray) -> Batch:
+        self.last_idx = idx
         fields = (
             self.obs,
             self.action,

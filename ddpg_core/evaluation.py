@@ -16,6 +16,8 @@ from typing import TYPE_CHECKING, Any
 import gymnasium as gym
 import numpy as np
 
+from ddpg_core.envs import physical_state
+
 if TYPE_CHECKING:
     from ddpg_core.agents.base import Agent
 
@@ -39,16 +41,17 @@ def first_solved(evals: Sequence[dict], env_id: str) -> dict | None:
 
 
 def run_greedy_episodes(
-    agent: Agent, envs: list[gym.Env], gamma: float
+    agent: Agent, envs: list[gym.Env], gamma: float, watch: list | None = None
 ) -> tuple[list[float], float, float]:
     """One deterministic episode per env, each reset to seed ``EVAL_SEED + i``.
 
     Returns the undiscounted returns, the mean predicted Q(s_t, a_t) over every visited
     step, and the mean discounted return-to-go G_t over the same steps (see
     ``discounted_returns``: where a time limit cut an episode, G_t bootstraps from the
-    critic's value of the last state, as the critic's own target does).
+    critic's value of the last state, as the critic's own target does). ``watch``, a list,
+    receives the physical state of the first env's episode at every step (for a replay).
     """
-    traces, cuts = _play_greedy(agent, envs)
+    traces, cuts = _play_greedy(agent, envs, watch)
     returns = [sum(r for *_, r in t) for t in traces]
     states = np.stack([s for t in traces for s, _, _ in t])
     actions = np.stack([a for t in traces for _, a, _ in t])
@@ -60,10 +63,14 @@ def run_greedy_episodes(
     return returns, q_pred, float(np.mean(np.concatenate(to_go)))
 
 
-def _play_greedy(agent: Agent, envs: list[gym.Env]) -> tuple[list[list], list]:
+def _play_greedy(
+    agent: Agent, envs: list[gym.Env], watch: list | None = None
+) -> tuple[list[list], list]:
     """Every env's episode as (s_t, a_t, r_t) triples, and the state where a time limit cut
     it (None where it terminated). The envs step in lockstep: one batched act per step."""
     obs = [env.reset(seed=EVAL_SEED + i)[0] for i, env in enumerate(envs)]
+    if watch is not None:
+        watch.append(physical_state(envs[0]))
     traces: list[list[tuple[Any, Any, float]]] = [[] for _ in envs]
     cuts: list[Any] = [None] * len(envs)
     active = list(range(len(envs)))
@@ -74,6 +81,8 @@ def _play_greedy(agent: Agent, envs: list[gym.Env]) -> tuple[list[list], list]:
             next_obs, reward, terminated, truncated, _ = envs[i].step(action)
             traces[i].append((obs[i], action, float(reward)))
             obs[i] = next_obs
+            if watch is not None and i == 0:
+                watch.append(physical_state(envs[0]))
             if truncated and not terminated:
                 cuts[i] = next_obs
             if not (terminated or truncated):
@@ -92,9 +101,12 @@ def _greedy_values(agent: Agent, states: list[Any]) -> list[float]:
     return [0.0 if s is None else next(values) for s in states]
 
 
-def evaluate(agent: Agent, envs: list[gym.Env], gamma: float, step: int) -> dict[str, float]:
-    """One evaluation row: mean and spread of the greedy returns, the critic against them."""
-    returns, q_pred, mc = run_greedy_episodes(agent, envs, gamma)
+def evaluate(
+    agent: Agent, envs: list[gym.Env], gamma: float, step: int, watch: list | None = None
+) -> dict[str, float]:
+    """One evaluation row: mean and spread of the greedy returns, the critic against them
+    (``watch``: as ``run_greedy_episodes``)."""
+    returns, q_pred, mc = run_greedy_episodes(agent, envs, gamma, watch)
     return {
         "step": step,
         "return_mean": float(np.mean(returns)),

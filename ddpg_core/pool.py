@@ -9,6 +9,7 @@ messages over the worker's pipe::
     run.call("start"); run.call("pause"); run.call("step", 200); run.call("config", config)
     state = run.call("sync", mark(replica), True)  # {snap, running, error, position, sharing}
     data = run.call("checkpoint")              # the trainer's checkpoint file, as bytes
+    value = run.call("apply", fn, *args)       # fn(trainer, *args) in the worker (fn pickles)
     run.close()
 
 ``build`` must pickle (``functools.partial(Trainer, "ddpg", env_id=...)`` does): the
@@ -316,9 +317,15 @@ class _Server:
 
     def _do_pause(self, run_id: int) -> None:
         self._stop(run_id)
+        on_pause = getattr(self.runs[run_id].trainer, "on_pause", None)  # a Trainer's: its
+        if on_pause is not None:  # last update recorded (``Trainer.on_pause``)
+            on_pause()
 
     def _do_step(self, run_id: int, steps: int) -> int:
-        return self.runs[run_id].trainer.run(steps=steps)
+        return self.runs[run_id].trainer.step(steps)
+
+    def _do_apply(self, run_id: int, fn: Callable[..., Any], *args: Any) -> Any:
+        return fn(self.runs[run_id].trainer, *args)
 
     def _do_config(self, run_id: int, config: Any) -> None:
         self.runs[run_id].trainer.set_config(config)

@@ -9,7 +9,9 @@ since the replica's ``mark`` and applies it::
 
 A snapshot holds the new tail of the History (episodes, evaluations, metric rows, noise),
 the counters, the current observation and physical state, the last episode's states, and
-the agent's weights without optimiser state (only when it learned since the mark). The
+the agent's weights without optimiser state (only when it learned since the mark), and
+the latest recorded update (``Trainer.last_update``) when it is new, and the timeline's new
+snapshots with the steps it keeps (``Trainer.timeline``). The
 replica then reads as the trainer does: same History, same counters, same network outputs.
 The replay buffer, the optimisers and the random generators stay with the trainer.
 """
@@ -37,6 +39,8 @@ def mark(trainer: Trainer) -> Mark:
         "noise_step": history.noise[-1][0] if history.noise else -1,
         "steps": trainer.steps,
         "updates": trainer.updates,
+        "recorded": trainer.last_update.update if trainer.last_update else 0,
+        "timeline": trainer.timeline.steps if trainer.timeline else [],
     }
 
 
@@ -67,6 +71,12 @@ def snapshot(trainer: Trainer, since: Mark) -> Snapshot:
         snap["last_episode_states"] = trainer.last_episode_states
     if trainer.updates != since["updates"]:
         snap["agent"] = trainer.agent.drawing_state()
+    if trainer.last_update and trainer.last_update.update != since["recorded"]:
+        snap["last_update"] = trainer.last_update
+    if trainer.timeline and trainer.timeline.steps != since["timeline"]:
+        held = set(since["timeline"])
+        new = [s for s in trainer.timeline.snapshots if s.step not in held]
+        snap["timeline"] = (trainer.timeline.steps, trainer.timeline.every, new)
     return snap
 
 
@@ -91,3 +101,9 @@ def apply(replica: Trainer, snap: Snapshot) -> None:
         replica.last_episode_states = snap["last_episode_states"]
     if "agent" in snap:
         replica.agent.load_drawing_state(snap["agent"])
+    if "last_update" in snap:
+        replica.last_update = snap["last_update"]
+    if "timeline" in snap:
+        steps, replica.timeline.every, new = snap["timeline"]
+        by_step = {s.step: s for s in [*replica.timeline.snapshots, *new]}
+        replica.timeline.snapshots = [by_step[step] for step in steps]

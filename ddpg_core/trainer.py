@@ -32,6 +32,8 @@ from ddpg_core.buffers import ReplayBuffer
 from ddpg_core.config import ConfigError, structural_changes
 from ddpg_core.envs import make_env, physical_state
 from ddpg_core.evaluation import evaluate, first_solved
+from ddpg_core.instruments.timeline import AgentSnapshot, Timeline, online_weights
+from ddpg_core.instruments.update import UpdateRecord, can_trace, traced_update
 
 NOISE_TRACE_LEN = 1_000
 
@@ -90,6 +92,7 @@ class Trainer:
         eval_episodes: int = 10,
         log_every: int = 100,
         record_states: bool = False,
+        keep_timeline: bool = False,
     ) -> None:
         self.algo = get_algo(algo)
         if not isinstance(config, self.algo.config_cls):
@@ -114,11 +117,14 @@ class Trainer:
         self.history = History()
         self.steps, self.wall_s, self._chunk_start = 0, 0.0, None
         self.updates = 0  # learning steps (agent.update calls) so far
+        self.last_update: UpdateRecord | None = None  # a recorded update's numbers
+        self._record_update = False  # record the next update (``instruments.update``)
         self.max_abs_reward = 1.0
         self._window: dict[str, list[float]] = {}
         self.record_states = record_states
         self.episode_states: list[np.ndarray] = []  # physical states of the episode under way
         self.last_episode_states: list[np.ndarray] = []  # ... and of the last finished one
+        self.timeline = Timeline() if keep_timeline else None  # the agent at its evaluations
         self._start_episode(seed=int(env_seed))
 
     # ---------------------------------------------------------------- control
@@ -133,8 +139,14 @@ class Trainer:
             raise ConfigError(f"changing {', '.join(changed)} needs a new run (reset)")
         self._pending = config
 
-    def run(self, steps: int | None = None, budget_s: float | None = None) -> int:
-        """Do up to ``steps`` env steps, or what fits in ``budget_s`` seconds; return how many."""
+    def run(
+        self, steps: int | None = None, budget_s: float | None = None, *, record_last: bool = False
+    ) -> int:
+        """Do up to ``steps`` env steps, or what fits in ``budget_s`` seconds; return how many.
+
+        ``record_last``: the last of the ``steps`` keeps its update's numbers in
+        ``last_update`` (``instruments.update``; the same update, only recorded).
+        """
         if steps is None and budget_s is None:
             raise ValueError("run() needs steps or budget_s")
         if self._pending is not None:
@@ -144,13 +156,39 @@ class Trainer:
         deadline = self._chunk_start + budget_s if budget_s is not None else math.inf
         try:
             while not self.diverged and (steps is None or done < steps):
+                self._record_update = record_last and done == (steps or 0) - 1
                 self._step()
                 done += 1
                 if time.perf_counter() >= deadline:
                     break
         finally:
             self.wall_s, self._chunk_start = self.elapsed_s(), None
+            self._record_update = False
         return done
+
+    def step(self, steps: int) -> int:
+        """The Step button: ``steps`` env steps, the last one's update recorded."""
+        return self.run(steps=steps, record_last=True)
+
+    def on_pause(self) -> None:
+        """The Pause button: once learning has begun, one more env step whose update is
+        recorded, so a paused run shows its last update with its numbers."""
+        if self.steps >= self.config.learning_starts and not self.diverged:
+            self.run(steps=1, record_last=True)
+
+    def update_once(self) -> UpdateRecord:
+        """The "Do one update" button: exactly one learning step on a fresh minibatch, no
+        env step, recorded (raises ConfigError when there is nothing to learn from)."""
+        if not can_trace(self.agent):
+            raise ConfigError(f"{self.algo.title} has no single-update view")
+        if len(self.buffer) == 0 or self.diverged:
+            raise ConfigError("there is no transition to learn from yet: Step first")
+        self._record_update = True
+        try:
+            self._update(self._minibatch(), extra=True)
+        finally:
+            self._record_update = False
+        return self.last_update
 
     def elapsed_s(self) -> float:
         """Seconds spent inside run() so far (pauses between chunks do not count)."""
@@ -210,19 +248,33 @@ class Trainer:
 
     def _learn(self) -> None:
         """``updates_per_step`` learning steps, each on a fresh minibatch."""
-        cfg = self.config
-        for _ in range(cfg.updates_per_step):
-            # Algorithm 1: "Sample a random minibatch of N transitions from R"
-            # (without replay: only the transition just seen).
-            batch = self.buffer.sample(cfg.batch_size) if cfg.replay else self.buffer.latest(1)
-            stats = self.agent.update(batch)
-            self.updates += 1
-            for key, value in stats.items():
-                self._window.setdefault(key, []).append(value)
-            problem = self._divergence(stats)
-            if problem:
-                self._stop(problem)
+        record = self._record_update
+        for i in range(self.config.updates_per_step):
+            self._record_update = record and i == self.config.updates_per_step - 1
+            if not self._update(self._minibatch()):
                 return
+
+    def _minibatch(self):
+        """Algorithm 1: "Sample a random minibatch of N transitions from R" (without replay:
+        only the transition just seen)."""
+        cfg = self.config
+        return self.buffer.sample(cfg.batch_size) if cfg.replay else self.buffer.latest(1)
+
+    def _update(self, batch, extra: bool = False) -> bool:
+        """One learning step (recorded in ``last_update`` if asked); False if it diverged."""
+        if self._record_update and can_trace(self.agent):
+            stats, self.last_update = traced_update(
+                self.agent, batch, step=self.steps, update=self.updates + 1, extra=extra
+            )
+        else:
+            stats = self.agent.update(batch)
+        self.updates += 1
+        for key, value in stats.items():
+            self._window.setdefault(key, []).append(value)
+        problem = self._divergence(stats)
+        if problem:
+            self._stop(problem)
+        return not problem
 
     def _divergence(self, stats: dict[str, float]) -> str | None:
         """Why the run has diverged, or None. |Q| may not exceed 10x the largest discounted sum."""
@@ -267,11 +319,18 @@ class Trainer:
         """Greedy episodes on fixed starts (``evaluation.evaluate``), logged in the History.
 
         Also compares the critic's Q(s_t, a_t) along those episodes with the
-        discounted return actually obtained from s_t (the Monte Carlo return).
+        discounted return actually obtained from s_t (the Monte Carlo return). With
+        ``keep_timeline``, the agent as it is now joins ``timeline``.
         """
-        row = evaluate(self.agent, self.eval_envs, self.config.gamma, self.steps)
+        episode: list[np.ndarray] | None = [] if self.timeline is not None else None
+        row = evaluate(self.agent, self.eval_envs, self.config.gamma, self.steps, episode)
         row["wall_s"] = self.elapsed_s()  # evaluation time counts too
         self.history.evals.append(row)
+        if self.timeline is not None:
+            self.timeline.add(AgentSnapshot(
+                self.steps, len(self.history.evals) - 1, online_weights(self.agent), episode,
+                row["return_mean"],
+            ))  # fmt: skip
         return row
 
     def solved_eval(self) -> dict | None:

@@ -8,6 +8,7 @@ from ddpg_core.envs import action_values
 from ddpg_core.evaluation import solve_threshold
 from ddpg_core.trainer import Trainer, recipe
 from ddpg_core.ui import (
+    Drawing,
     Knob,
     chart_grid,
     equation_beside_code,
@@ -19,6 +20,7 @@ from ddpg_core.ui import (
 )
 from ddpg_core.ui.entry import require_app_navigation
 from ddpg_core.ui.experiment import experiments_section
+from ddpg_core.ui.instruments import agent_at, greedy_replay, one_update, replay_contents
 
 require_app_navigation()
 
@@ -155,7 +157,7 @@ with st.sidebar:
 config = make_config("dqn", **changes)
 
 
-build = recipe("dqn", ENV_ID, seed, eval_every=1_000, eval_episodes=5)
+build = recipe("dqn", ENV_ID, seed, eval_every=1_000, eval_episodes=5, keep_timeline=True)
 
 
 # ---------------------------------------------------------------------- the run
@@ -185,16 +187,26 @@ def render(trainer: Trainer) -> None:
          "when C is large); empty when the target network is off."),
     )  # fmt: skip
     chart_grid(charts, lambda fig, key: st.plotly_chart(fig, key=key))
-    values, torque = viz.value_map_figures(
-        probe.dqn_value_maps(trainer.agent, action_values(trainer.env))
-    )
-    left, right = st.columns(2)
+    agent, past = agent_at("dqn", trainer)
+    values, torque = viz.value_map_figures(probe.dqn_value_maps(agent, action_values(trainer.env)))
+    left, right, replay = st.columns([5, 5, 3])
     left.plotly_chart(values, key="dqn.values")
     right.plotly_chart(torque, key="dqn.policy")
+    with replay:
+        greedy_replay("dqn", ENV_ID, past, trainer)
+    when = f"as it was at step {past.step:,}" if past else "now"
     st.caption(
-        "The same two pictures as the Q-table of lesson 3, now from the network. There are no "
-        "grey cells: the network gives an answer for every state, including those it never saw."
+        f"The same two pictures as the Q-table of lesson 3, from the network {when}. There are "
+        "no grey cells: the network gives an answer for every state, including those it never "
+        "saw."
     )
+
+
+def look_inside(trainer: Trainer) -> None:
+    """The replay buffer, and one update with its numbers (when paused or stepped)."""
+    replay_contents("dqn", trainer, ENV_ID)
+    torques = action_values(trainer.env)[:, 0]
+    one_update("dqn", trainer, ENV_ID, lambda i: float(torques[i]))
 
 
 st.subheader("Train it")
@@ -210,7 +222,9 @@ st.caption(
     "returns."
 )
 if config is not None:
-    live_trainer("dqn", build, config, render, settings={"seed": seed})
+    live_trainer(
+        "dqn", build, config, [Drawing(render), Drawing(look_inside, 2.0)], settings={"seed": seed}
+    )
 
 # --------------------------------------------------------------------- the math
 st.subheader("The equations, beside the code that computes them")

@@ -11,6 +11,7 @@ from ddpg_core.envs.views import ANGLE_GRIDS
 from ddpg_core.evaluation import solve_threshold
 from ddpg_core.trainer import Trainer, recipe
 from ddpg_core.ui import (
+    Drawing,
     Knob,
     equation_beside_code,
     knob_widget,
@@ -21,6 +22,7 @@ from ddpg_core.ui import (
 )
 from ddpg_core.ui.entry import require_app_navigation
 from ddpg_core.ui.experiment import experiments_section
+from ddpg_core.ui.instruments import agent_at, greedy_replay, one_update
 
 require_app_navigation()
 
@@ -219,17 +221,19 @@ with st.sidebar:
 config = make_config("dpg", "replay" if replay else None, **changes)  # with DDPG's buffer
 
 
-build = recipe("dpg", ENV_ID, seed, eval_every=1_000, eval_episodes=5)
+build = recipe("dpg", ENV_ID, seed, eval_every=1_000, eval_episodes=5, keep_timeline=True)
 
 
 # ---------------------------------------------------------------------- the run
 def render(trainer: Trainer) -> None:
-    cut = probe.critic_slice(trainer.agent, obs)
+    agent, past = agent_at("dpg", trainer)
+    cut = probe.critic_slice(agent, obs)
     left, right = st.columns(2)
     left.plotly_chart(viz.q_slice_chart(cut), key="dpg.slice")
     direction = "larger" if cut.dq_da > 0 else "smaller"
+    when = f"At step {past.step:,}, at this state" if past else "At this state"
     left.caption(
-        f"At this state the actor chooses μ(s) = {cut.mu:.2f} and the critic's slope there is "
+        f"{when} the actor chooses μ(s) = {cut.mu:.2f} and the critic's slope there is "
         f"∂Q/∂a = {cut.dq_da:.3g}: the gradient at this state points toward {direction} "
         "torques (the green arrow). An update averages the gradient over the states it "
         "samples (online: only the one just visited), so μ at this state moves only as far "
@@ -243,7 +247,15 @@ def render(trainer: Trainer) -> None:
         "on 5 fixed starts, every 1,000 steps. Solved, this course's convention: a red point "
         "at −200 or better."
     )
-    st.plotly_chart(viz.losses_chart(trainer.history), key="dpg.losses")
+    losses, replay = st.columns([3, 1])
+    losses.plotly_chart(viz.losses_chart(trainer.history), key="dpg.losses")
+    with replay:
+        greedy_replay("dpg", ENV_ID, past, trainer)
+
+
+def look_inside(trainer: Trainer) -> None:
+    """One update with its numbers (when paused or stepped)."""
+    one_update("dpg", trainer, ENV_ID)
 
 
 st.subheader("Train it: online DPG")
@@ -289,7 +301,9 @@ state = np.array([theta, thetadot])
 scene_col.plotly_chart(viz.scene_figure(ENV_ID, state).update_layout(height=180), key="dpg.scene")
 obs = ANGLE_GRIDS[ENV_ID].obs(np.array([theta]), np.array([thetadot]))[0]
 if config is not None:
-    live_trainer("dpg", build, config, render, settings={"seed": seed})
+    live_trainer(
+        "dpg", build, config, [Drawing(render), Drawing(look_inside, 2.0)], settings={"seed": seed}
+    )
 
 # --------------------------------------------------------------------- the math
 st.subheader("The actor update, beside the code that computes it")

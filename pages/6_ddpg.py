@@ -32,6 +32,7 @@ from ddpg_core.ui import (
 from ddpg_core.ui.checkpoints import checkpoint_panel
 from ddpg_core.ui.entry import require_app_navigation
 from ddpg_core.ui.experiment import experiments_section
+from ddpg_core.ui.instruments import agent_at, greedy_replay, one_update, replay_contents
 
 require_app_navigation()
 
@@ -153,7 +154,7 @@ config = make_config("ddpg", preset, **changes)
 
 
 # evaluation as bench/time_to_solve.py does it: every 500 steps, 10 fixed starts
-build = recipe("ddpg", env_id, seed, record_states=True)
+build = recipe("ddpg", env_id, seed, record_states=True, keep_timeline=True)
 
 
 # ---------------------------------------------------------------------- the run
@@ -230,19 +231,32 @@ def replay(trainer: Trainer) -> None:
 
 
 def heatmaps(trainer: Trainer) -> None:
-    """Actor and critic on a grid of states, drawn anew when the networks have changed."""
-    maps = session_memo("ddpg.maps", (id(trainer), trainer.steps), lambda: map_figures(trainer))
-    for col, name, figure in zip(st.columns(2), ("mu", "q"), maps, strict=True):
+    """Actor and critic on a grid of states, now or at a past evaluation (the timeline),
+    drawn anew when the networks shown have changed; beside them that time's greedy episode."""
+    agent, past = agent_at("ddpg", trainer)
+    token = (id(trainer), past.step if past else trainer.steps)
+    maps = session_memo("ddpg.maps", token, lambda: map_figures(agent))
+    columns = st.columns([5, 5, 3])
+    for col, name, figure in zip(columns[:2], ("mu", "q"), maps, strict=True):
         col.plotly_chart(figure, key=f"ddpg.{name}_map")
+    with columns[2]:
+        greedy_replay("ddpg", env_id, past, trainer)
     note = ANGLE_GRIDS[env_id].note
+    when = f"as they were at step {past.step:,}" if past else "as they are now"
     st.caption(
-        "Both networks evaluated on a grid of states" + (f" ({note})" if note else "") + ". "
-        "Watch the actor's map organise into bands as it learns where to push."
-    )
+        f"Both networks {when}, evaluated on a grid of states" + (f" ({note})" if note else "")
+        + ". Watch the actor's map organise into bands as it learns where to push."
+    )  # fmt: skip
 
 
-def map_figures(trainer: Trainer) -> tuple:
-    return viz.actor_critic_map_figures(probe.actor_critic_maps(trainer.agent, env_id))
+def map_figures(agent: DDPGAgent) -> tuple:
+    return viz.actor_critic_map_figures(probe.actor_critic_maps(agent, env_id))
+
+
+def look_inside(trainer: Trainer) -> None:
+    """The replay buffer, and one update with its numbers (when paused or stepped)."""
+    replay_contents("ddpg", trainer, env_id)
+    one_update("ddpg", trainer, env_id)
 
 
 st.subheader("Train it")
@@ -256,7 +270,11 @@ if config is not None:
         "ddpg",
         build,
         config,
-        [Drawing(returns_and_replay, RETURNS_S), Drawing(diagnostics, DIAGNOSTICS_S)],
+        [
+            Drawing(returns_and_replay, RETURNS_S),
+            Drawing(diagnostics, DIAGNOSTICS_S),
+            Drawing(look_inside, DIAGNOSTICS_S),
+        ],
         settings={"environment": ENVS[env_id], "preset": preset, "seed": seed},
     )
 

@@ -182,7 +182,7 @@ def test_every_environment_trains_a_step_and_draws(ddpg):
         assert not ddpg.exception and not ddpg.error, env_id
         assert _steps(ddpg) == 200, env_id
         replay_shown = ddpg.image or "will play here" in ddpg.info[0].value  # 500-step episodes
-        assert replay_shown and len(ddpg.get("plotly_chart")) == 7, env_id
+        assert replay_shown and len(ddpg.get("plotly_chart")) == 8, env_id  # 6 + the buffer
 
 
 def test_algorithm_1_shows_whole_functions_from_the_running_code(ddpg):

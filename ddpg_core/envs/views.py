@@ -60,3 +60,39 @@ ANGLE_GRIDS: dict[str, AngleGrid] = {
     SWINGUP_ID: _view_grid(SWINGUP_ID, note=CART_AT_REST),
     "InvertedPendulum-v5": AngleGrid(_inverted_pendulum_obs, 0.2, 2.0, CART_AT_REST),
 }
+
+
+@dataclass(frozen=True)
+class StateAxes:
+    """Two axes of an environment's state, read off a batch of observations: what the
+    replay buffer's scatter plots (the pendulum's angle and speed, the cart's position
+    and the pole's angle)."""
+
+    x_title: str
+    y_title: str
+    read: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]  # obs (n, d) -> (x, y)
+    observation: str  # what the numbers of an observation are, in order (LaTeX)
+
+
+def _pendulum_axes(obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    return np.arctan2(obs[:, 1], obs[:, 0]), obs[:, 2]  # [cos, sin, thetadot]
+
+
+def _cart_pole_axes(obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    return obs[:, 0], np.arctan2(obs[:, 3], obs[:, 2])  # [x, x_dot, cos, sin, thetadot]
+
+
+def _inverted_pendulum_axes(obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    return obs[:, 0], obs[:, 1]  # [x, angle, x_dot, angle_dot]
+
+
+_CART_AXES = ("cart position x (m)", "pole angle θ (rad, 0 = upright)")
+_CART_OBS = r"(x, \dot x, \cos\theta, \sin\theta, \dot\theta)"
+STATE_AXES: dict[str, StateAxes] = {
+    "Pendulum-v1": StateAxes("angle θ (rad, 0 = upright)", "angular velocity θ̇ (rad/s)",
+                             _pendulum_axes, r"(\cos\theta, \sin\theta, \dot\theta)"),
+    BALANCE_ID: StateAxes(*_CART_AXES, _cart_pole_axes, _CART_OBS),
+    SWINGUP_ID: StateAxes(*_CART_AXES, _cart_pole_axes, _CART_OBS),
+    "InvertedPendulum-v5": StateAxes(*_CART_AXES, _inverted_pendulum_axes,
+                                     r"(x, \theta, \dot x, \dot\theta)"),
+}  # fmt: skip

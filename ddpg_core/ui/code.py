@@ -2,9 +2,9 @@
 
 A lesson names the function (or method, or class) that implements an equation, and the
 page shows all of it: ``source_excerpt(obj)`` reads its source with its file and line
-numbers, ``show_source`` prints it, and ``equation_beside_code`` and
-``pseudocode_beside_code`` lay math and code side by side. Functions are shown whole, so
-what a lesson shows changes only when that function does.
+numbers (``source_line`` one line of it), ``show_source`` prints it, and
+``equation_beside_code`` and ``pseudocode_beside_code`` lay math and code side by side.
+Functions are shown whole, so what a lesson shows changes only when that function does.
 """
 
 from __future__ import annotations
@@ -43,6 +43,16 @@ def source_excerpt(obj: Any) -> Excerpt:
     path = os.path.relpath(inspect.getsourcefile(obj) or "?", _REPO_ROOT)
     text = textwrap.dedent("".join(lines)).rstrip()
     return Excerpt(text, path, first, first + len(lines) - 1, obj.__qualname__)
+
+
+def source_line(obj: Any, needle: str) -> tuple[str, str]:
+    """The line of ``obj``'s source that contains ``needle``, and where it is ("path, line n")."""
+    excerpt = source_excerpt(obj)
+    for offset, line in enumerate(excerpt.text.splitlines()):
+        if needle in line:
+            where = f"`{excerpt.path}`, line {excerpt.first + offset}"
+            return line.strip(), f"`{excerpt.name}` · {where}"
+    raise ValueError(f"{excerpt.name} has no line with {needle!r}")
 
 
 def show_source(obj: Any) -> None:

@@ -163,6 +163,13 @@ class LiveRun:
             self._call("Could not apply that setting", "config", config)
             self.sync()
 
+    def apply(self, what: str, fn: Callable[..., Any], *args: Any) -> Any:
+        """``fn(trainer, *args)`` in the worker (``fn`` pickles: a module-level function);
+        then a sync. On failure, ``what`` and why in ``error``, and None."""
+        value = self._call(what, "apply", fn, *args)
+        self.sync()
+        return value
+
     def checkpoint_bytes(self) -> bytes:
         """The trainer's checkpoint file (weights and optimiser state), from its worker."""
         return self._remote.call("checkpoint") if self._remote else b""

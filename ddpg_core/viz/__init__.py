@@ -13,6 +13,7 @@ Figures set ``uirevision`` so that a learner's zoom survives the app redrawing t
 - ``scenes``: an environment drawn from its physical state, as a figure, a recorded
   episode's animation, or a looping GIF.
 - ``compare``: the Compare lesson's returns over seeds with their spread, steps to solve.
+- ``instruments``: one update's equations with its numbers, the replay buffer's scatter.
 - ``lessons``: what only one lesson draws (the bandit, the pendulum run and its plan, the
   Q-learning update, the size of a Q-table).
 
@@ -21,6 +22,7 @@ The public builders are importable from here: ``from ddpg_core import viz``, the
 """
 
 from ddpg_core.viz.compare import BANDS, compare_returns_chart, solve_steps_chart
+from ddpg_core.viz.instruments import buffer_scatter
 from ddpg_core.viz.lessons import (
     bandit_curves_chart,
     bandit_estimates_chart,
@@ -54,6 +56,7 @@ __all__ = [
     "actor_critic_map_figures",
     "bandit_curves_chart",
     "bandit_estimates_chart",
+    "buffer_scatter",
     "compare_returns_chart",
     "episode_animation",
     "episode_gif",

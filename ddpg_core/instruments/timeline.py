@@ -1,0 +1,79 @@
+"""The agent's past: a bounded set of snapshots taken at its evaluations.
+
+At every evaluation the trainer (``Trainer(keep_timeline=True)``) hands ``Timeline.add``
+the online networks' weights (the targets are left out: the lessons' maps draw the
+online actor and critic) and the greedy episode from the first evaluation start. At most
+``MAX_SNAPSHOTS`` are kept: when one more would not fit, every other one goes, so the
+kept snapshots stay evenly spaced (every ``every``-th evaluation) as training goes on,
+plus the newest. ``nbytes`` says what they take.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+MAX_SNAPSHOTS = 50
+
+
+@dataclass
+class AgentSnapshot:
+    """The agent at one evaluation: its networks and its greedy episode."""
+
+    step: int  # env steps done
+    index: int  # which evaluation (0: the first)
+    weights: dict[str, Any]  # a partial ``state_dict``: the online networks and counters
+    episode: list[np.ndarray]  # physical states of the greedy episode from eval start 0
+    eval_return: float  # the evaluation's mean greedy return
+
+    @property
+    def nbytes(self) -> int:
+        tensors = [t for v in self.weights.values() if isinstance(v, dict) for t in v.values()]
+        return sum(t.numel() * t.element_size() for t in tensors) + sum(
+            s.nbytes for s in self.episode
+        )
+
+
+def online_weights(agent) -> dict[str, Any]:
+    """A copy of the agent's drawing state without its target networks."""
+    weights = agent.drawing_state()["weights"]
+    return {
+        name: {k: t.detach().clone() for k, t in value.items()} if isinstance(value, dict)
+        else value
+        for name, value in weights.items()
+        if not name.endswith("_targ")
+    }  # fmt: skip
+
+
+@dataclass
+class Timeline:
+    """Snapshots evenly spaced over the run so far (at most ``limit``), and the newest."""
+
+    limit: int = MAX_SNAPSHOTS
+    every: int = 1  # kept: the evaluations whose index is a multiple of this
+    snapshots: list[AgentSnapshot] = field(default_factory=list)
+
+    def add(self, snapshot: AgentSnapshot) -> None:
+        if self.snapshots and self.snapshots[-1].index % self.every:
+            self.snapshots.pop()  # the previous newest, off the even spacing
+        self.snapshots.append(snapshot)
+        if len(self.snapshots) > self.limit:
+            self.every *= 2
+            self.snapshots = [
+                s for s in self.snapshots if s.index % self.every == 0 or s is snapshot
+            ]
+
+    @property
+    def steps(self) -> list[int]:
+        return [s.step for s in self.snapshots]
+
+    @property
+    def nbytes(self) -> int:
+        return sum(s.nbytes for s in self.snapshots)
+
+    def at(self, step: int) -> AgentSnapshot:
+        """The snapshot taken at ``step`` (or the latest before it)."""
+        earlier = [s for s in self.snapshots if s.step <= step]
+        return earlier[-1] if earlier else self.snapshots[0]

@@ -1,0 +1,239 @@
+"""One learning step with every number it computed, for the lessons' "one update" view.
+
+``traced_update(agent, batch)`` runs the agent's own ``update(batch)`` once and records,
+per row of the minibatch, what that update computed: the target y and what it was made of,
+Q(s, a), the TD error, and for an actor-critic the critic's slope dQ/da at (s, mu(s)) and
+mu(s) before and after the actor's step; per minibatch the losses and how far the target
+networks are from the online ones before and after their update. The numbers are not
+recomputed: each is captured from the update as it runs, by wrapping the agent's methods
+(``critic_target``, ``critic_loss``, ...) and hooking its networks' outputs for that one
+call, so they are what the agent computed, to the last bit. What is measured *after* the
+step (mu(s), Q(s, a), the greedy action) is evaluated once the update has finished.
+"""
+
+from __future__ import annotations
+
+import contextlib
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import torch
+
+from ddpg_core.agents import DDPGAgent, DQNAgent
+from ddpg_core.buffers import Batch
+from ddpg_core.nets import Actor, evaluating
+
+
+@dataclass
+class UpdateRecord:
+    """One update's numbers: ``rows`` has one array entry per minibatch row, ``totals`` the
+    minibatch's numbers (None where the agent has no such thing, e.g. no target networks)."""
+
+    kind: str  # "actor-critic" or "dqn"
+    step: int  # env steps done when the update was made
+    update: int  # its number among the run's updates (1: the first)
+    extra: bool  # True: a "Do one update" (no env step); False: one of training's updates
+    gamma: float
+    target_rule: str  # how the targets moved: "soft", "copy every C", "copied", "none"
+    rows: dict[str, np.ndarray] = field(default_factory=dict)
+    totals: dict[str, float | None] = field(default_factory=dict)
+
+    @property
+    def size(self) -> int:
+        return len(self.rows["reward"])
+
+
+Tracer = Callable[[Any, Batch], tuple[dict[str, float], dict[str, Any], dict[str, Any]]]
+
+
+def traced_update(
+    agent: Any, batch: Batch, *, step: int, update: int, extra: bool = False
+) -> tuple[dict[str, float], UpdateRecord]:
+    """``agent.update(batch)``, once, and the record of what it computed."""
+    for cls, (kind, tracer) in _TRACERS.items():
+        if isinstance(agent, cls):
+            stats, rows, totals = tracer(agent, batch)
+            record = UpdateRecord(
+                kind, step, update, extra, agent.config.gamma, _target_rule(agent), rows, totals
+            )
+            return stats, record
+    raise TypeError(f"no update view for {type(agent).__name__}")
+
+
+def can_trace(agent: Any) -> bool:
+    return isinstance(agent, tuple(_TRACERS))
+
+
+# ------------------------------------------------------------------ capturing
+@contextlib.contextmanager
+def _spied(
+    obj: Any, name: str, before: Callable[[], None] | None, after: Callable[[Any], None] | None
+) -> Iterator[None]:
+    """For a block, ``obj.name(...)`` calls ``before()``, the method, then ``after(result)``."""
+    method = getattr(obj, name)
+
+    def spy(*args: Any, **kwargs: Any) -> Any:
+        if before is not None:
+            before()
+        result = method(*args, **kwargs)
+        if after is not None:
+            after(result)
+        return result
+
+    setattr(obj, name, spy)  # an instance attribute hides the class's method...
+    try:
+        yield
+    finally:
+        delattr(obj, name)  # ...until it is deleted
+
+
+@contextlib.contextmanager
+def _outputs(modules: list[torch.nn.Module], keep: Callable[[torch.nn.Module, Any], None]):
+    """For a block, every forward output of ``modules`` goes to ``keep(module, output)``."""
+    handles = [m.register_forward_hook(lambda m, _in, out: keep(m, out)) for m in modules]
+    try:
+        yield
+    finally:
+        for handle in handles:
+            handle.remove()
+
+
+def _np(t: torch.Tensor) -> np.ndarray:
+    return t.detach().numpy().copy()
+
+
+def _target_rule(agent: Any) -> str:
+    config = agent.config
+    if isinstance(agent, DQNAgent):
+        return "copy every C" if config.target_network else "none"
+    if not config.target_networks:
+        return "none"
+    return "copy every C" if config.target_copy_every else "soft"
+
+
+# --------------------------------------------------------------- actor-critics
+def _trace_actor_critic(agent: DDPGAgent, batch: Batch):
+    """DDPG (and DPG, the same agent): y from mu' and Q', the critic step, the actor step
+    with dQ/da at (s, mu(s)), and the target networks before and after their update."""
+    seen: dict[str, Any] = {}
+    phase = [""]
+
+    def keep(module: torch.nn.Module, out: torch.Tensor) -> None:
+        role = "mu" if isinstance(module, Actor) else "q"
+        if phase[0] == "target":  # inside critic_target: mu'(s') and Q'(s', mu'(s'))
+            seen[f"{role}_next"] = out
+        elif phase[0] == "actor" and role == "mu":  # inside actor_loss: mu(s), whose grad
+            out.retain_grad()  # is dL/dmu = -dQ/da / N
+            seen["mu"] = out
+
+    def enter(name: str) -> Callable[[], None]:
+        return lambda: phase.__setitem__(0, name)
+
+    def distance(key: str) -> Callable[..., None]:
+        return lambda *_: seen.__setitem__(key, agent.target_distance())
+
+    def store(*names: str) -> Callable[[Any], None]:
+        return lambda out: seen.update(zip(names, out if len(names) > 1 else (out,), strict=True))
+
+    nets = [agent.actor, agent.critic, agent.actor_targ, agent.critic_targ]
+    with contextlib.ExitStack() as stack:
+        stack.enter_context(_outputs(nets, keep))
+        for method, before, after in (
+            ("critic_target", enter("target"), store("y")),
+            ("critic_loss", enter("critic"), store("critic_loss", "q")),
+            ("actor_loss", enter("actor"), store("actor_loss")),
+            ("update_targets", distance("before"), distance("after")),
+        ):
+            stack.enter_context(_spied(agent, method, before, after))
+        stats = agent.update(batch)
+    n = len(batch.reward)
+    with torch.no_grad(), evaluating(agent.actor, agent.critic):
+        mu_after = agent.actor(batch.obs)
+        q_after = agent.critic(batch.obs, batch.action)
+    rows = {
+        **_transition(batch),
+        "mu_next": _np(seen["mu_next"]),
+        "q_next": _np(seen["q_next"]),
+        "y": _np(seen["y"]),
+        "q": _np(seen["q"]),
+        "td": _np(seen["y"] - seen["q"]),
+        "q_after": _np(q_after),
+        "mu": _np(seen["mu"]),
+        "dq_da": _np(-n * seen["mu"].grad),
+        "mu_after": _np(mu_after),
+    }
+    totals = {
+        "critic_loss": seen["critic_loss"].item(),
+        "actor_loss": seen["actor_loss"].item(),
+        "target_distance_before": seen.get("before"),
+        "target_distance_after": seen.get("after"),
+    }
+    return stats, rows, totals
+
+
+# ------------------------------------------------------------------------ DQN
+def _trace_dqn(agent: DQNAgent, batch: Batch):
+    """DQN: y from max_a' Q(s', a' | theta^-), the Huber loss, the greedy action before and
+    after the step, and theta^- before and after a copy (if this update made one)."""
+    seen: dict[str, Any] = {}
+    phase = [""]
+
+    def keep(_module: torch.nn.Module, out: torch.Tensor) -> None:
+        if phase[0] in ("target", "loss"):
+            seen.setdefault(f"q_all_{phase[0]}", out)
+
+    def enter(name: str) -> Callable[[], None]:
+        return lambda: phase.__setitem__(0, name)
+
+    def copied(*_: Any) -> None:
+        seen["before"], seen["copied"] = agent.target_distance(), True
+
+    with contextlib.ExitStack() as stack:
+        stack.enter_context(_outputs([agent.q_net, agent.q_targ], keep))
+        for method, before, after in (
+            ("td_target", enter("target"), lambda y: seen.update(y=y)),
+            ("td_loss", enter("loss"), lambda out: seen.update(loss=out[0], q=out[1])),
+            ("copy_target", copied, None),
+        ):
+            stack.enter_context(_spied(agent, method, before, after))
+        stats = agent.update(batch)
+    with torch.no_grad():
+        q_all_after = agent.q_net(batch.obs)
+    after = agent.target_distance()
+    q_next_all = seen["q_all_target"]
+    rows = {
+        **_transition(batch),
+        "q_next": _np(q_next_all.max(dim=1).values),
+        "a_next": _np(q_next_all.argmax(dim=1)),
+        "y": _np(seen["y"]),
+        "q": _np(seen["q"]),
+        "td": _np(seen["y"] - seen["q"]),
+        "q_after": _np(q_all_after.gather(1, batch.action[:, None])[:, 0]),
+        "greedy": _np(seen["q_all_loss"].argmax(dim=1)),
+        "greedy_after": _np(q_all_after.argmax(dim=1)),
+    }
+    totals = {
+        "td_loss": seen["loss"].item(),
+        "target_distance_before": seen.get("before", after),
+        "target_distance_after": after,
+        "copied": float(seen.get("copied", False)),
+    }
+    return stats, rows, totals
+
+
+def _transition(batch: Batch) -> dict[str, np.ndarray]:
+    return {
+        "obs": _np(batch.obs),
+        "action": _np(batch.action),
+        "reward": _np(batch.reward),
+        "next_obs": _np(batch.next_obs),
+        "terminated": _np(batch.terminated),
+    }
+
+
+_TRACERS: dict[type, tuple[str, Tracer]] = {
+    DDPGAgent: ("actor-critic", _trace_actor_critic),
+    DQNAgent: ("dqn", _trace_dqn),
+}

@@ -1,0 +1,276 @@
+"""The look-inside instruments on a lesson page: one update with its numbers, the replay
+buffer, and the agent's timeline.
+
+``ddpg_core.instruments`` computes them where the trainer is (the worker process, through
+``LiveRun.apply``, or the page's replica); ``ddpg_core.viz.instruments`` draws them. Each
+function here takes the page's live-trainer key and the replica, so a page calls it from a
+``Drawing``::
+
+    Drawing(partial(one_update, "ddpg"), DIAGNOSTICS_S)
+    agent, past = agent_at("ddpg", trainer)   # the slider "Show the agent at step ..."
+"""
+
+from __future__ import annotations
+
+import copy
+from collections.abc import Callable
+
+import numpy as np
+import streamlit as st
+
+from ddpg_core import viz
+from ddpg_core.agents import DDPGAgent, DQNAgent
+from ddpg_core.envs.views import STATE_AXES
+from ddpg_core.instruments.replay import BufferView, buffer_view
+from ddpg_core.instruments.timeline import MAX_SNAPSHOTS, AgentSnapshot
+from ddpg_core.trainer import Trainer
+from ddpg_core.ui.code import source_line
+from ddpg_core.ui.live import live_run
+from ddpg_core.ui.memo import session_memo
+from ddpg_core.viz.instruments import transition_latex, update_equations, vector
+
+# Each equation of an update, and the line of the agent's code that computes it.
+UPDATE_CODE = {
+    "actor-critic": {
+        "target": (DDPGAgent.critic_target, "q_next = q_next_net("),
+        "y": (DDPGAgent.critic_target, "return batch.reward"),
+        "td": (DDPGAgent.critic_loss, "q = self.critic("),
+        "loss": (DDPGAgent.critic_loss, "return ((y - q) ** 2).mean(), q"),
+        "actor": (DDPGAgent.actor_loss, "return -self.critic(obs, self.actor(obs)).mean()"),
+        "targets": (DDPGAgent.update_targets, "soft_update(self._targets"),
+    },
+    "dqn": {
+        "target": (DQNAgent.td_target, "q_next = bootstrap_net("),
+        "y": (DQNAgent.td_target, "return batch.reward"),
+        "td": (DQNAgent.td_loss, "q = self.q_net(batch.obs)"),
+        "loss": (DQNAgent.td_loss, "return F.smooth_l1_loss(q, y), q"),
+        "greedy": (DQNAgent.act_batch, "argmax(dim=1)"),
+        "targets": (DQNAgent.copy_target, "hard_update("),
+    },
+}
+HARD_COPY = (DDPGAgent.update_targets, "hard_update(self._targets")
+ACTION_NOTE = {
+    "actor-critic": "The action $a_i$ is the one stored: the actor's plus exploration noise "
+    "(or a random one, during the warm-up).",
+    "dqn": "The action $a_i$ is the torque of the bin taken (ε-greedy), as stored.",
+}
+NOTES = {
+    "target": "The bootstrap: the target networks' view of the next state (without target "
+    "networks, the online ones).",
+    "y": "$d_i = 1$ only where the episode terminated; a time limit still bootstraps.",
+    "td": "How far the critic's $Q(s_i, a_i)$ is from its target $y_i$: the TD error $\\delta_i$.",
+    "loss": "One gradient step on the mean over the whole minibatch moves $Q(s_i, a_i)$ "
+    "towards $y_i$ (or, since all rows share the weights, sometimes away).",
+    "actor": "The actor's step follows the average of $\\partial Q/\\partial a$ over all rows "
+    "(the critic after its own step), chained into μ's weights: $\\mu(s_i)$ moves with its "
+    "row's slope only as far as the rows agree.",
+    "greedy": "The action the network prefers at $s_i$, before and after the step.",
+    "targets": "How far the targets trail the online networks, just before and just after "
+    "their update at the end of the step.",
+}
+
+
+# --------------------------------------------------------------- one update
+def one_update(
+    key: str, trainer: Trainer, env_id: str, action_value: Callable[[int], float] | None = None
+) -> None:
+    """ "One update, with its numbers": the last recorded update of the page's run (at a
+    pause or a step), a row of its minibatch picked by the learner, each equation with
+    that row's numbers beside the line that computes it, and "Do one update"."""
+    run = live_run(key)
+    st.markdown("##### One update, with its numbers")
+    if run.running:
+        st.caption("Pause, or press Step, to stop the clock and read one update's numbers.")
+        return
+    st.button(
+        "Do one update", key=f"{key}.one_update", icon=":material/exposure_plus_1:",
+        on_click=run.apply, args=("Could not do one update", Trainer.update_once),
+        disabled=trainer.steps == 0 or trainer.diverged or not run.alive,
+        help="Exactly one gradient update on a fresh minibatch, with no environment step.",
+    )  # fmt: skip
+    record = trainer.last_update
+    if record is None:
+        st.caption(
+            f"No update yet: learning starts after {trainer.config.learning_starts:,} random "
+            "steps. Step past them (or press Do one update) to read one."
+        )
+        return
+    _record_caption(record, trainer)
+    i = _row(key, record)
+    action = _action(record, i, action_value)
+    st.latex(transition_latex(record.rows, i, action))
+    st.caption(f"On this task $s = {STATE_AXES[env_id].observation}$. {ACTION_NOTE[record.kind]}")
+    for name, latex in update_equations(record, i, action_value):
+        left, right = st.columns([3, 2], vertical_alignment="center")
+        left.latex(latex)
+        left.caption(NOTES[name])
+        code, where = source_line(*_code(record, name))
+        right.code(code, language="python", wrap_lines=True)
+        right.caption(where)
+
+
+def _code(record, name: str) -> tuple:
+    if name == "targets" and record.target_rule == "copy every C" and record.kind != "dqn":
+        return HARD_COPY
+    return UPDATE_CODE[record.kind][name]
+
+
+def _action(record, i: int, action_value) -> str:
+    a = record.rows["action"][i]
+    if record.kind == "dqn" and action_value is not None:
+        return f"{action_value(int(a)):.3g}"
+    return vector(a)
+
+
+def _record_caption(record, trainer: Trainer) -> None:
+    how = (
+        "a **Do one update**: a fresh minibatch, no environment step"
+        if record.extra
+        else "the last update before the run stopped"
+    )
+    later = trainer.updates - record.update
+    since = f" The run has made {later:,} updates since." if later else ""
+    st.caption(
+        f"Update {record.update:,}, at environment step {record.step:,}: {how}. Its minibatch "
+        f"holds {_count(record.size, 'transition')}; γ = {record.gamma:g}.{since}"
+    )
+
+
+def _row(key: str, record) -> int:
+    if record.size == 1:
+        return 0
+    worst = int(np.argmax(np.abs(record.rows["td"]))) + 1
+    row = st.number_input(
+        f"Row i of the minibatch (1 to {record.size})", 1, record.size, 1, key=f"{key}.row",
+        help=f"Each row is one transition the update learned from. Row {worst} has the "
+        "largest TD error |δ|.",
+    )  # fmt: skip
+    return int(row) - 1
+
+
+# ---------------------------------------------------------- the replay buffer
+def replay_contents(key: str, trainer: Trainer, env_id: str) -> None:
+    """A scatter of the stored states (a uniform sample of at most a few thousand), coloured
+    by age or reward, the latest minibatch ringed, and the buffer's counts."""
+    st.markdown("##### What the replay buffer holds")
+    if not trainer.config.replay:
+        st.caption("Replay is off: there is no buffer, only the transition just seen.")
+        return
+    run = live_run(key)
+    token = (id(trainer), trainer.steps, trainer.updates)
+    view = session_memo(f"{key}.buffer", token, lambda: run.apply("Could not read the "
+                        "replay buffer", buffer_view))  # fmt: skip
+    if view is None or view.size == 0:
+        st.caption("The buffer fills from the first step on.")
+        return
+    by = st.radio("Colour by", ["age", "reward"], horizontal=True, key=f"{key}.buffer_colour")
+    axes = STATE_AXES[env_id]
+    colour = view.age if by == "age" else view.reward
+    title = "age: transitions stored since" if by == "age" else "reward r"
+    figure = viz.buffer_scatter(
+        *axes.read(view.obs), colour, title, axes.read(view.batch_obs),
+        (axes.x_title, axes.y_title), _buffer_title(view),
+    )  # fmt: skip
+    st.plotly_chart(figure, key=f"{key}.buffer_chart")
+    st.caption(_buffer_caption(view, trainer))
+
+
+def _buffer_title(view: BufferView) -> str:
+    shown = f"a uniform sample of {len(view.obs):,}" if view.sampled else "all"
+    return f"Stored states s: {shown} of {view.size:,}"
+
+
+def _buffer_caption(view: BufferView, trainer: Trainer) -> str:
+    share = 100 * view.size / view.capacity
+    warm = (
+        f"{view.warmup:,} of them from the {trainer.config.learning_starts:,} random warm-up steps"
+    )
+    if view.dropped:
+        full = (
+            f"The buffer is **full**: every new transition pushes out the oldest, and "
+            f"{view.dropped:,} have left so far, so no stored transition is older than "
+            f"{view.capacity:,} steps (the top of the age scale)."
+        )
+    else:
+        full = f"Nothing has been dropped yet: the buffer fills up after {view.capacity:,} steps."
+    return (
+        f"Holds {view.size:,} of {view.capacity:,} transitions ({share:.0f} %); {warm}. {full} "
+        "Red rings: the states of the latest minibatch. Age counts the transitions stored "
+        "after each one (0: the newest)."
+    )
+
+
+# ---------------------------------------------------------------- the timeline
+def agent_at(key: str, trainer: Trainer):
+    """The slider "Show the agent at step ..." and what it picks: (agent, snapshot).
+
+    The agent is the replica's own (at "now", snapshot None) or a copy holding the weights
+    of the latest snapshot at or before the slider's step. While training, the slider
+    follows "now" unless the learner moved it. (A numeric slider: its value is a step, which
+    stays meaningful as the range grows, where a select slider's would be a position.)
+    """
+    timeline, now = trainer.timeline, trainer.steps
+    if timeline is None or not timeline.snapshots or timeline.steps[0] >= now:
+        st.caption("The timeline keeps the agent at every evaluation: it starts at the first.")
+        return trainer.agent, None
+    widget, last_now = f"{key}.timeline", f"{key}.timeline.now"
+    value = st.session_state.get(widget)
+    if (
+        value is None
+        or value == st.session_state.get(last_now)
+        or not (timeline.steps[0] <= value <= now)
+    ):  # following "now" (or a new run)
+        st.session_state[widget] = now
+    st.session_state[last_now] = now
+    picked = st.slider(
+        "Show the agent at step …", timeline.steps[0], now, key=widget,
+        help=f"Right end: the agent now (step {now:,}). Move it back to see the networks and "
+        "the greedy episode of an earlier evaluation.",
+    )  # fmt: skip
+    st.caption(_timeline_caption(trainer))
+    if picked == now:
+        return trainer.agent, None
+    snap = timeline.at(picked)
+    return _past_agent(key, trainer, snap), snap
+
+
+def _timeline_caption(trainer: Trainer) -> str:
+    timeline = trainer.timeline
+    spacing = "every evaluation" if timeline.every == 1 else f"every {timeline.every}th evaluation"
+    return (
+        f"The trainer keeps {_count(len(timeline.snapshots), 'snapshot')} of the networks (at "
+        f"most {MAX_SNAPSHOTS}: {spacing}, evenly thinned as training goes on, and the "
+        f"newest), with each evaluation's first greedy episode: "
+        f"{timeline.nbytes / 1e6:.1f} MB in the trainer's process, and as much in this page's."
+    )
+
+
+def _past_agent(key: str, trainer: Trainer, snap: AgentSnapshot):
+    slot = f"{key}.timeline.agent"
+    held = st.session_state.get(slot)
+    if held is None or held[0] != id(trainer):
+        held = [id(trainer), copy.deepcopy(trainer.agent), None]
+        st.session_state[slot] = held
+    if held[2] != snap.step:
+        held[1].load_state_dict(snap.weights)
+        held[2] = snap.step
+    return held[1]
+
+
+def greedy_replay(key: str, env_id: str, snap: AgentSnapshot | None, trainer: Trainer) -> None:
+    """The greedy episode of the picked snapshot (the newest one at "now") as a GIF."""
+    if snap is None:
+        if not (trainer.timeline and trainer.timeline.snapshots):
+            return
+        snap = trainer.timeline.snapshots[-1]
+    gif, speed = session_memo(
+        f"{key}.timeline.gif", (id(trainer), snap.step),
+        lambda: viz.episode_gif(env_id, snap.episode, max_s=5.0),
+    )  # fmt: skip
+    faster = f", played {speed:.1f}× faster" if speed > 1.05 else ""
+    st.image(gif, caption=f"Greedy episode of the evaluation at step {snap.step:,} (first "
+             f"start): mean return {snap.eval_return:.0f}{faster}")  # fmt: skip
+
+
+def _count(n: int, thing: str) -> str:
+    return f"1 {thing}" if n == 1 else f"{n:,} {thing}s"
