@@ -49,6 +49,10 @@ UPDATE_CODE = {
     },
 }
 HARD_COPY = (DDPGAgent.update_targets, "hard_update(self._targets")
+ONLINE_BOOTSTRAP = (
+    "The bootstrap: the online networks' own view of the next state (there are no target "
+    "networks here, so every update moves its own target)."
+)
 ACTION_NOTE = {
     "actor-critic": "The action $a_i$ is the one stored: the actor's plus exploration noise "
     "(or a random one, during the warm-up).",
@@ -103,7 +107,8 @@ def one_update(
     for name, latex in update_equations(record, i, action_value):
         left, right = st.columns([3, 2], vertical_alignment="center")
         left.latex(latex)
-        left.caption(NOTES[name])
+        left.caption(ONLINE_BOOTSTRAP if (name, record.target_rule) == ("target", "none")
+                     else NOTES[name])  # fmt: skip
         code, where = source_line(*_code(record, name))
         right.code(code, language="python", wrap_lines=True)
         right.caption(where)

@@ -61,6 +61,10 @@ def _future(record, rows, i: int) -> str:
     return rf"{record.gamma:.4g} \times (1 - 0) \times {par(rows['q_next'][i])}"
 
 
+def _rows(n: int) -> str:
+    return "its one row" if n == 1 else f"all {n} rows"
+
+
 def _y_latex(record, rows, i: int, bootstrap: str) -> str:
     return (
         rf"\begin{{aligned}} y_i &= r_i + \gamma (1 - d_i)\, {bootstrap} \\"
@@ -74,8 +78,9 @@ def _critic_lines(record, rows, i: int, loss_name: str, loss: float) -> list[tup
     return [
         ("td", rf"\delta_i = y_i - Q(s_i, a_i) = {num(rows['y'][i])} - {par(q)}"
                rf" = \mathbf{{{num(rows['td'][i])}}}"),
-        ("loss", rf"{loss_name} = {num(loss)}\quad\text{{(over all {record.size} rows);"
-                 rf" after the step }} Q(s_i, a_i) = {num(q_after)}"),
+        ("loss", rf"\begin{{aligned}} {loss_name} &= {num(loss)}\quad\text{{(over "
+                 rf"{_rows(record.size)})}} \\ \text{{after the step: }} Q(s_i, a_i) &= "
+                 rf"{num(q_after)} \end{{aligned}}"),
     ]  # fmt: skip
 
 
@@ -114,6 +119,11 @@ def _target_lines(record, totals) -> list[tuple[str, str]]:
     before, after = totals["target_distance_before"], totals["target_distance_after"]
     if before is None:
         return []
+    if record.kind == "dqn":
+        copied = r"\text{copied now}" if totals["copied"] else r"\text{no copy this time}"
+        return [("targets", rf"\theta^- \leftarrow \theta \text{{ every }} C \text{{ steps}}:"
+                            rf"\quad \lVert\theta - \theta^-\rVert = {num(before)} \to "
+                            rf"{num(after)}\ ({copied})")]  # fmt: skip
     rule = {
         "soft": r"\theta' \leftarrow \tau\theta + (1 - \tau)\theta'",
         "copy every C": r"\theta' \leftarrow \theta \text{ every } C \text{ updates}",
