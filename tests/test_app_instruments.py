@@ -68,7 +68,8 @@ def test_ddpg_buffer_counts_and_the_timeline_moves_the_maps_back():
     maps_then = [c.proto.spec for c in at.get("plotly_chart") if "Actor" in c.proto.spec]
     assert maps_then and maps_then != maps_now
     assert any("as they were at step 500" in c.value for c in at.caption)
-    assert any("Stored states s: all of 1,200" in c.proto.spec for c in at.get("plotly_chart"))
+    title = "Stored states s: a uniform sample of 1,000 of 1,200"
+    assert any(title in chart.proto.spec for chart in at.get("plotly_chart"))
     at.radio(key="ddpg.buffer_colour").set_value("reward").run()
     assert not at.exception
 

@@ -18,7 +18,7 @@ import numpy as np
 
 from ddpg_core.buffers import ReplayBuffer
 
-MAX_POINTS = 2_000  # the scatter stays fast with a 100,000-transition buffer
+MAX_POINTS = 1_000  # enough to see where the states lie; each costs the browser an SVG path
 
 
 @dataclass

@@ -29,6 +29,9 @@ from ddpg_core.ui.live import live_run
 from ddpg_core.ui.memo import session_memo
 from ddpg_core.viz.instruments import transition_latex, update_equations, vector
 
+# While training, the buffer's scatter is drawn again at most this often: its points cost
+# the browser more than any other chart (BENCHMARKS.md, "Looking inside").
+BUFFER_REDRAW_S = 6.0
 # Each equation of an update, and the line of the agent's code that computes it.
 UPDATE_CODE = {
     "actor-critic": {
@@ -163,8 +166,10 @@ def replay_contents(key: str, trainer: Trainer, env_id: str) -> None:
         return
     run = live_run(key)
     token = (id(trainer), trainer.steps, trainer.updates)
-    view = session_memo(f"{key}.buffer", token, lambda: run.apply("Could not read the "
-                        "replay buffer", buffer_view))  # fmt: skip
+    view = session_memo(
+        f"{key}.buffer", token, lambda: run.apply("Could not read the replay buffer", buffer_view),
+        min_interval_s=BUFFER_REDRAW_S if run.running else 0.0,
+    )  # fmt: skip
     if view is None or view.size == 0:
         st.caption("The buffer fills from the first step on.")
         return
@@ -273,8 +278,9 @@ def greedy_replay(key: str, env_id: str, snap: AgentSnapshot | None, trainer: Tr
         lambda: viz.episode_gif(env_id, snap.episode, max_s=5.0),
     )  # fmt: skip
     faster = f", played {speed:.1f}× faster" if speed > 1.05 else ""
-    st.image(gif, caption=f"Greedy episode of the evaluation at step {snap.step:,} (first "
-             f"start): mean return {snap.eval_return:.0f}{faster}")  # fmt: skip
+    st.image(gif, caption=f"The greedy actor at the evaluation of step {snap.step:,}, from the "
+             f"first of its starts{faster} (mean return over all of them: "
+             f"{snap.eval_return:.0f})")  # fmt: skip
 
 
 def _count(n: int, thing: str) -> str:

@@ -63,6 +63,6 @@ def test_a_learner_reads_one_update_and_scrubs_the_timeline_back(app: App):
     actor_map.locator(".heatmaplayer image").wait_for()
     page.wait_for_timeout(500)  # plotly swaps the heatmap's image
     assert actor_map.screenshot() != now
-    page.get_by_text("Stored states s: all of 1,200").wait_for()
+    page.get_by_text("Stored states s: a uniform sample of 1,000 of 1,200").wait_for()
     app.shot("ddpg-look-inside")
     app.assert_no_exception()
