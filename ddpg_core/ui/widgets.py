@@ -15,6 +15,7 @@ import streamlit as st
 
 from ddpg_core.agents import get_algo
 from ddpg_core.config import ConfigError, field_help
+from ddpg_core.ui.links import link_choice, link_number
 
 LABELS: dict[str, str] = {
     "tau": "τ (target update rate)",
@@ -81,29 +82,35 @@ def knob_help(config_cls: type, field: str) -> str:
 
 
 def knob_widget(config: Any, knob: Knob, key: str) -> Any:
-    """Draw one knob with the config's current value; return the chosen value."""
+    """Draw one knob with the config's current value; return the chosen value. The knob is
+    linked (``links.py``): its field's name in the URL, ``tau=0.005``."""
     value = getattr(config, knob.field)
     common = dict(label=label(knob.field), help=knob_help(type(config), knob.field), key=key)
     if isinstance(value, bool):
+        link_choice(knob.field, key, (False, True), value)
         return st.toggle(value=value, **common)
     if not knob.options:
         kind = type(value)
         low, high = kind(knob.low), kind(knob.high)
         step = None if knob.step is None else kind(knob.step)
         value = min(max(value, low), high)
+        link_number(knob.field, key, low, high, value)
         return st.slider(
             min_value=low, max_value=high, value=value, step=step, format=knob.fmt, **common
         )
     options = list(knob.options) if value in knob.options else sorted([*knob.options, value])
     if all(isinstance(o, str) for o in options):
         fmt = knob.fmt or str
+        link_choice(knob.field, key, options, value)
         return st.radio(
             options=options, index=options.index(value), format_func=fmt, horizontal=True, **common
         )
     fmt = knob.fmt or _short
     if any(isinstance(o, tuple) for o in options):  # a tuple value would read as a range
         by_label = {fmt(o): o for o in options}
+        link_choice(knob.field, key, list(by_label), fmt(value))  # the URL holds "64-64"
         return by_label[st.select_slider(options=list(by_label), value=fmt(value), **common)]
+    link_choice(knob.field, key, options, value)
     return st.select_slider(options=options, value=value, format_func=fmt, **common)
 
 
@@ -117,7 +124,8 @@ def knob_widgets(config: Any, knobs: Sequence[Knob], key_prefix: str) -> dict[st
 
 
 def seed_input(key_prefix: str) -> int:
-    """The seed of a lesson's trainer (widget key ``<key_prefix>.seed``)."""
+    """The seed of a lesson's trainer (widget key ``<key_prefix>.seed``, ``seed`` in the URL)."""
+    link_number("seed", f"{key_prefix}.seed", 0, 10_000, 0)
     return int(
         st.number_input("Seed", 0, 10_000, 0, key=f"{key_prefix}.seed", help="Same seed, same run.")
     )
