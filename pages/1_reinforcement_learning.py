@@ -11,6 +11,7 @@ from ddpg_core.planning import EPISODE_STEPS, PendulumRun, angle_normalize
 from ddpg_core.ui import show_source
 from ddpg_core.ui.entry import require_app_navigation
 from ddpg_core.ui.experiment import experiments_section
+from ddpg_core.ui.links import link_choice, link_number, settings_link
 
 require_app_navigation()
 
@@ -107,6 +108,7 @@ st.markdown(
 
 controls, scene = st.columns([2, 3])
 with controls:
+    link_number("torque", "rl.torque", -2.0, 2.0, 0.0)
     torque = st.slider(
         "Torque u (N·m)",
         -2.0,
@@ -312,6 +314,12 @@ with st.expander("The code behind these equations"):
 
 STEP_SIZES = {"1/n": None, "α = 0.01": 0.01, "α = 0.1": 0.1, "α = 0.5": 0.5, "α = 1": 1.0}
 k_col, e_col, s_col, q_col, a_col, seed_col = st.columns(6)
+link_number("n_arms", "rl.k", 2, 10, 5)
+link_number("epsilon", "rl.eps", 0.0, 1.0, 0.1)
+link_number("reward_std", "rl.sigma", 0.0, 3.0, 1.0)
+link_number("initial_estimate", "rl.q1", -2.0, 5.0, 0.0)
+link_choice("step_size", "rl.alpha", list(STEP_SIZES), text=lambda s: s.removeprefix("α = "))
+link_number("seed", "rl.bandit_seed", 0, 10_000, 0)
 n_arms = k_col.slider("Arms k", 2, 10, 5, key="rl.k", help=BANDIT_HELP["n_arms"])
 epsilon = e_col.slider(
     "Exploration ε", 0.0, 1.0, 0.1, 0.01, key="rl.eps", help=BANDIT_HELP["epsilon"]
@@ -342,6 +350,7 @@ step_size = STEP_SIZES[
 seed = seed_col.number_input(
     "Seed", 0, 10_000, 0, key="rl.bandit_seed", help="Which random bandit: same seed, same arms."
 )
+settings_link()
 
 try:
     config = BanditConfig(n_arms, epsilon, reward_std, initial, step_size)

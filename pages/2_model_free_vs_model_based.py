@@ -24,6 +24,7 @@ from ddpg_core.trainer import Trainer, recipe
 from ddpg_core.ui import live_trainer, show_source
 from ddpg_core.ui.entry import require_app_navigation
 from ddpg_core.ui.experiment import experiments_section
+from ddpg_core.ui.links import link_choice, link_number, settings_link
 
 require_app_navigation()
 
@@ -135,6 +136,11 @@ st.latex(
 )
 
 method_col, h_col, n_col, it_col, el_col = st.columns(5)
+link_choice("method", "mb.method", ["random", "cem"])
+link_number("horizon", "mb.h", 1, 60, 20)
+link_number("samples", "mb.n", 10, 1000, 200)
+link_number("iterations", "mb.iter", 1, 5, 3)
+link_number("elite_frac", "mb.elite", 0.05, 0.5, 0.1)
 method = method_col.radio(
     "Search",
     ["random", "cem"],
@@ -157,6 +163,7 @@ elite_frac = el_col.slider(
     help=MPC_HELP["elite_frac"],
     disabled=method != "cem",
 )
+settings_link()
 try:
     mpc_config = MPCConfig(method, horizon, samples, iterations, elite_frac)
 except ConfigError as err:

@@ -18,6 +18,7 @@ from ddpg_core.ui import (
 )
 from ddpg_core.ui.entry import require_app_navigation
 from ddpg_core.ui.experiment import experiments_section
+from ddpg_core.ui.links import link_choice, settings_link
 
 require_app_navigation()
 
@@ -136,10 +137,12 @@ with st.sidebar:
     st.header("Q-learning settings")
     base = get_algo("qlearning").config()
     changes = knob_widgets(base, KNOBS, "q")
+    link_choice("angle_bins", "q.angle_bins", BIN_OPTIONS, base.obs_bins[0])
     angle_bins = st.select_slider(
         "state bins: angle θ", BIN_OPTIONS, value=base.obs_bins[0], key="q.angle_bins",
         help="How many cells the angle [-π, π) is cut into. Changing it starts a new run.",
     )  # fmt: skip
+    link_choice("velocity_bins", "q.velocity_bins", BIN_OPTIONS, base.obs_bins[1])
     velocity_bins = st.select_slider(
         "state bins: angular velocity θ̇", BIN_OPTIONS, value=base.obs_bins[1],
         key="q.velocity_bins",
@@ -147,6 +150,7 @@ with st.sidebar:
         "new run.",
     )  # fmt: skip
     seed = seed_input("q")
+    settings_link()
 config = make_config("qlearning", obs_bins=(angle_bins, velocity_bins), **changes)
 shown = config if config is not None else base
 n_actions = shown.n_action_bins

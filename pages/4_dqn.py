@@ -19,6 +19,7 @@ from ddpg_core.ui import (
 )
 from ddpg_core.ui.entry import require_app_navigation
 from ddpg_core.ui.experiment import experiments_section
+from ddpg_core.ui.links import settings_link
 
 require_app_navigation()
 
@@ -152,6 +153,7 @@ with st.sidebar:
         changes["target_update_every"] = knob_widget(base, COPY_EVERY, "dqn.copy_every")
     changes |= knob_widgets(base, KNOBS, "dqn")
     seed = seed_input("dqn")
+    settings_link()
 config = make_config("dqn", **changes)
 
 

@@ -21,6 +21,7 @@ from ddpg_core.ui import (
 )
 from ddpg_core.ui.entry import require_app_navigation
 from ddpg_core.ui.experiment import experiments_section
+from ddpg_core.ui.links import link_number, settings_link
 
 require_app_navigation()
 
@@ -277,14 +278,17 @@ st.markdown(
     "state is drawn over the whole action range, updated as training runs."
 )
 angle_col, velocity_col, scene_col = st.columns([2, 2, 1], vertical_alignment="center")
+link_number("angle", "dpg.theta", -math.pi, math.pi, 0.5)
 theta = angle_col.slider(
     "angle (rad)", -math.pi, math.pi, 0.5, 0.05, key="dpg.theta", format="%.2f",
     help="0 is upright, ±π hanging down. The state whose Q(s, ·) is drawn.",
 )  # fmt: skip
+link_number("velocity", "dpg.thetadot", -8.0, 8.0, 0.0)
 thetadot = velocity_col.slider(
     "angular velocity (rad/s)", -8.0, 8.0, 0.0, 0.1, key="dpg.thetadot",
     help="Positive is counter-clockwise.",
 )  # fmt: skip
+settings_link()
 state = np.array([theta, thetadot])
 scene_col.plotly_chart(viz.scene_figure(ENV_ID, state).update_layout(height=180), key="dpg.scene")
 obs = ANGLE_GRIDS[ENV_ID].obs(np.array([theta]), np.array([thetadot]))[0]

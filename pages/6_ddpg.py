@@ -32,6 +32,7 @@ from ddpg_core.ui import (
 from ddpg_core.ui.checkpoints import checkpoint_panel
 from ddpg_core.ui.entry import require_app_navigation
 from ddpg_core.ui.experiment import experiments_section
+from ddpg_core.ui.links import link_choice, settings_link
 
 require_app_navigation()
 
@@ -119,7 +120,9 @@ st.caption(
 # ------------------------------------------------------------------------- knobs
 with st.sidebar:
     st.header("DDPG settings")
+    link_choice("env", "ddpg.env", list(ENVS))
     env_id = st.selectbox("Environment", list(ENVS), format_func=ENVS.get, key="ddpg.env")
+    link_choice("preset", "ddpg.preset", ["fast", "paper"])
     preset = st.radio(
         "Preset", ["fast", "paper"], horizontal=True, key="ddpg.preset",
         help="fast: small networks tuned to solve Pendulum in a few seconds on a CPU. "
@@ -136,6 +139,7 @@ with st.sidebar:
     }
     if noise == "ou":
         changes["theta"] = knob_widget(base, Knob("theta", 0.0, 1.0, 0.05), f"{prefix}.theta")
+    link_choice("targets", f"{prefix}.targets", list(TARGETS))
     targets = st.radio(
         "Target networks", list(TARGETS), format_func=TARGETS.get, key=f"{prefix}.targets",
         help="DDPG moves its targets a little every step (τ). The report says they are copied "
@@ -149,6 +153,7 @@ with st.sidebar:
         )
     changes |= knob_widgets(base, KNOBS, prefix)
     seed = seed_input("ddpg")
+    settings_link()
 config = make_config("ddpg", preset, **changes)
 
 

@@ -11,6 +11,7 @@ from ddpg_core.evaluation import solve_threshold
 from ddpg_core.ui import equation_beside_code
 from ddpg_core.ui.compare import live_comparison
 from ddpg_core.ui.entry import require_app_navigation
+from ddpg_core.ui.links import link_choice, link_number, link_options, link_text, settings_link
 from ddpg_core.viz import BANDS
 
 require_app_navigation()
@@ -22,6 +23,7 @@ ENVS = {
 }
 STEPS = (2_000, 4_000, 6_000, 10_000, 20_000)
 COPY_EVERY = (10, 50, 100, 500, 2_000)
+DEFAULT_VARIANTS = ["ddpg", "online-targets", "no-replay"]
 
 st.title("7 · Compare: what each piece of DDPG buys")
 st.markdown(
@@ -47,14 +49,16 @@ st.markdown(
 
 # ------------------------------------------------------------------------ choose
 st.subheader("Choose what to compare")
+link_choice("env", "compare.env", list(ENVS))
 env_id = st.selectbox("Environment", list(ENVS), format_func=ENVS.get, key="compare.env")
 if solve_threshold(env_id) is None:
     st.caption(
         "This task has no solve line (no return counts as solved), so compare the variants' "
         "returns: the table and the sentences say nothing about solving."
     )
+link_options("variants", "compare.variants", list(NAMED), DEFAULT_VARIANTS, most=5)
 chosen = st.multiselect(
-    "Variants (2 to 5)", list(NAMED), default=["ddpg", "online-targets", "no-replay"],
+    "Variants (2 to 5)", list(NAMED), default=DEFAULT_VARIANTS,
     format_func=lambda name: f"{name}: {NAMED[name][0]}", max_selections=5,
     key="compare.variants",
     help="Each is lesson 6's fast preset with one change (ddpg and gaussian are the fast "
@@ -63,22 +67,27 @@ chosen = st.multiselect(
 )  # fmt: skip
 left, right = st.columns(2)
 with left:
+    link_number("seeds", "compare.seeds", 1, 10, 5)
     seeds = st.slider("Seeds per variant", 1, 10, 5, key="compare.seeds")
+    link_text("custom", "compare.custom", variant)
     custom = st.text_input(
         "A custom variant (optional): changes to the fast preset as KEY=VALUE,...",
         placeholder="tau=0.005,sigma=0.3", key="compare.custom",
         help="Any DDPG setting by its name, as `python -m ddpg_core train --set` takes it.",
     )  # fmt: skip
 with right:
+    link_choice("steps", "compare.steps", STEPS, 6_000)
     steps = st.select_slider(
         "Env steps per agent", STEPS, value=6_000, format_func="{:,}".format, key="compare.steps"
     )
     copy_every = 100
     if "hard-copy" in chosen:
+        link_choice("target_copy_every", "compare.copy_every", COPY_EVERY, 100)
         copy_every = st.select_slider(
             "C: updates between hard copies (hard-copy)", COPY_EVERY, value=100,
             key="compare.copy_every",
         )  # fmt: skip
+settings_link()
 
 texts = [f"target_copy_every={copy_every}" if n == "hard-copy" and copy_every != 100 else n
          for n in chosen]  # fmt: skip

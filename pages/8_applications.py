@@ -11,6 +11,7 @@ from ddpg_core.rollout import record_episode
 from ddpg_core.trainer import Trainer, recipe
 from ddpg_core.ui import live_run, live_trainer
 from ddpg_core.ui.entry import require_app_navigation
+from ddpg_core.ui.links import link_choice, settings_link
 
 require_app_navigation()
 
@@ -136,12 +137,14 @@ st.latex(
     r"y_i = r_i + \gamma\,(1 - d_i)\,Q'\!\left(s_{i+1}, \mu'(s_{i+1})\right), \qquad"
     r"\theta' \leftarrow \tau\,\theta + (1 - \tau)\,\theta'"
 )
+link_choice("env", "apps.env", MUJOCO_IDS)
 env_id = st.selectbox(
     "Task",
     MUJOCO_IDS,
     key="apps.env",
     help="Changing the task starts a new agent: the networks' sizes depend on the task.",
 )
+settings_link()
 st.markdown(TASKS[env_id])
 
 
