@@ -182,8 +182,8 @@ def _copy_control(values: dict[str, str]) -> None:
     with st.sidebar.popover("Copy a link to these settings", icon=":material/link:"):
         st.code(f"{_page_url()}?{urlencode(values)}", language=None, wrap_lines=True)
         st.caption(
-            "Opening this link sets every setting of this page as it is now. With the same "
-            "seed, Train (or Step) for as many steps gives the same run."
+            "Opening this link sets every setting of this page as it is now: with the same "
+            "seed, as many steps train the same run."
         )
 
 
