@@ -229,7 +229,7 @@ def _cut(text: str, most: int = SHOWN_CHARS) -> str:
 
 
 def _code(text: str) -> str:
-    """``text`` as inline code, whatever it holds (no markdown of a link's own runs)."""
+    """``text`` as inline code: markdown in a link's value is shown, not rendered."""
     safe = "".join(c if c.isprintable() and c != "`" else "?" for c in text)
     return f"`{safe}`"
 
