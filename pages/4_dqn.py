@@ -21,6 +21,7 @@ from ddpg_core.ui import (
 from ddpg_core.ui.entry import require_app_navigation
 from ddpg_core.ui.experiment import experiments_section
 from ddpg_core.ui.instruments import agent_at, greedy_replay, one_update, replay_contents
+from ddpg_core.ui.links import settings_link
 
 require_app_navigation()
 
@@ -154,6 +155,7 @@ with st.sidebar:
         changes["target_update_every"] = knob_widget(base, COPY_EVERY, "dqn.copy_every")
     changes |= knob_widgets(base, KNOBS, "dqn")
     seed = seed_input("dqn")
+    settings_link()
 config = make_config("dqn", **changes)
 
 
