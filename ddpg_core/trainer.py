@@ -92,7 +92,7 @@ class Trainer:
         eval_episodes: int = 10,
         log_every: int = 100,
         record_states: bool = False,
-        keep_timeline: bool = False,
+        look_inside: bool = False,
     ) -> None:
         self.algo = get_algo(algo)
         if not isinstance(config, self.algo.config_cls):
@@ -124,7 +124,8 @@ class Trainer:
         self.record_states = record_states
         self.episode_states: list[np.ndarray] = []  # physical states of the episode under way
         self.last_episode_states: list[np.ndarray] = []  # ... and of the last finished one
-        self.timeline = Timeline() if keep_timeline else None  # the agent at its evaluations
+        # the lessons' look-inside views: the agent at its evaluations, the update at a Pause
+        self.timeline = Timeline() if look_inside else None
         self._start_episode(seed=int(env_seed))
 
     # ---------------------------------------------------------------- control
@@ -171,9 +172,10 @@ class Trainer:
         return self.run(steps=steps, record_last=True)
 
     def on_pause(self) -> None:
-        """The Pause button: once learning has begun, one more env step whose update is
-        recorded, so a paused run shows its last update with its numbers."""
-        if self.steps >= self.config.learning_starts and not self.diverged:
+        """The Pause button, with ``look_inside``: once learning has begun, one more env
+        step whose update is recorded, so a paused run shows its last update's numbers."""
+        learning = self.steps >= self.config.learning_starts and not self.diverged
+        if self.timeline is not None and learning and can_trace(self.agent):
             self.run(steps=1, record_last=True)
 
     def update_once(self) -> UpdateRecord:
@@ -320,7 +322,8 @@ class Trainer:
 
         Also compares the critic's Q(s_t, a_t) along those episodes with the
         discounted return actually obtained from s_t (the Monte Carlo return). With
-        ``keep_timeline``, the agent as it is now joins ``timeline``.
+        ``look_inside``, the agent as it is now joins ``timeline``
+        (``instruments.timeline``).
         """
         episode: list[np.ndarray] | None = [] if self.timeline is not None else None
         row = evaluate(self.agent, self.eval_envs, self.config.gamma, self.steps, episode)

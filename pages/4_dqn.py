@@ -159,7 +159,7 @@ with st.sidebar:
 config = make_config("dqn", **changes)
 
 
-build = recipe("dqn", ENV_ID, seed, eval_every=1_000, eval_episodes=5, keep_timeline=True)
+build = recipe("dqn", ENV_ID, seed, eval_every=1_000, eval_episodes=5, look_inside=True)
 
 
 # ---------------------------------------------------------------------- the run

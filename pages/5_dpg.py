@@ -222,7 +222,7 @@ with st.sidebar:
 config = make_config("dpg", "replay" if replay else None, **changes)  # with DDPG's buffer
 
 
-build = recipe("dpg", ENV_ID, seed, eval_every=1_000, eval_episodes=5, keep_timeline=True)
+build = recipe("dpg", ENV_ID, seed, eval_every=1_000, eval_episodes=5, look_inside=True)
 
 
 # ---------------------------------------------------------------------- the run

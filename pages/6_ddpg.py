@@ -159,7 +159,7 @@ config = make_config("ddpg", preset, **changes)
 
 
 # evaluation as bench/time_to_solve.py does it: every 500 steps, 10 fixed starts
-build = recipe("ddpg", env_id, seed, record_states=True, keep_timeline=True)
+build = recipe("ddpg", env_id, seed, record_states=True, look_inside=True)
 
 
 # ---------------------------------------------------------------------- the run
@@ -239,7 +239,7 @@ def heatmaps(trainer: Trainer) -> None:
     """Actor and critic on a grid of states, now or at a past evaluation (the timeline),
     drawn anew when the networks shown have changed; beside them that time's greedy episode."""
     agent, past = agent_at("ddpg", trainer)
-    token = (id(trainer), past.step if past else trainer.steps)
+    token = (id(trainer), past.step if past else trainer.updates)
     maps = session_memo("ddpg.maps", token, lambda: map_figures(agent))
     columns = st.columns([5, 5, 3])
     for col, name, figure in zip(columns[:2], ("mu", "q"), maps, strict=True):

@@ -1,6 +1,7 @@
 """AppTest: the look-inside instruments on the DDPG, DQN and DPG lessons (one update with
 its numbers, the replay buffer, the timeline)."""
 
+import json
 import re
 from pathlib import Path
 
@@ -36,6 +37,12 @@ def _caption(at: AppTest, start: str) -> str:
     return next(c.value for c in at.caption if c.value.startswith(start))
 
 
+def _actor_map(at: AppTest) -> list:
+    """The z values of the DDPG page's actor heatmap."""
+    spec = next(c.proto.spec for c in at.get("plotly_chart") if "Actor" in c.proto.spec)
+    return json.loads(spec)["data"][0]["z"]
+
+
 def _slider(at: AppTest):
     return next(s for s in at.slider if s.label.startswith("Show the agent at step"))
 
@@ -48,8 +55,10 @@ def test_ddpg_shows_one_update_whose_numbers_add_up_and_do_one_update_adds_one()
     assert y - q == pytest.approx(delta, abs=2e-3 * max(1, abs(y)))
     at.number_input(key="ddpg.row").set_value(7).run()
     assert _td_equation(at) != (y, q, delta)  # another row, other numbers
+    before = _actor_map(at)
     at.button(key="ddpg.one_update").click().run()
     assert _caption(at, "Update 101, at environment step 600: a **Do one update**")
+    assert _actor_map(at) != before  # the update moved the actor
     code = [c.value for c in at.code]
     assert "return batch.reward + self.config.gamma * (1.0 - batch.terminated) * q_next" in code
     assert "soft_update(self._targets, self._online, self.config.tau)" in code
@@ -62,11 +71,10 @@ def test_ddpg_buffer_counts_and_the_timeline_moves_the_maps_back():
     assert "500 of them from the 500 random warm-up steps" in holds and "Nothing has" in holds
     slider = _slider(at)
     assert (slider.min, slider.max, slider.value) == (500, 1_200, 1_200)
-    maps_now = [c.proto.spec for c in at.get("plotly_chart") if "Actor" in c.proto.spec]
+    now = _actor_map(at)
     slider.set_value(500).run()
     assert not at.exception
-    maps_then = [c.proto.spec for c in at.get("plotly_chart") if "Actor" in c.proto.spec]
-    assert maps_then and maps_then != maps_now
+    assert _actor_map(at) != now
     assert any("as they were at step 500" in c.value for c in at.caption)
     title = "Stored states s: a uniform sample of 1,000 of 1,200"
     assert any(title in chart.proto.spec for chart in at.get("plotly_chart"))

@@ -18,8 +18,9 @@ from ddpg_core.snapshot import apply, mark, snapshot
 from ddpg_core.trainer import Trainer, recipe
 
 
-def _trainer(algo, steps, **config):
-    trainer = Trainer(algo, get_algo(algo).config(**config), "Pendulum-v1", seed=1)
+def _trainer(algo, steps, look_inside=False, **config):
+    config = get_algo(algo).config(**config)
+    trainer = Trainer(algo, config, "Pendulum-v1", seed=1, look_inside=look_inside)
     trainer.run(steps=steps)
     return trainer
 
@@ -80,7 +81,7 @@ def test_a_soft_update_shrinks_the_target_distance_by_one_minus_tau():
 
 
 def test_recording_an_update_does_not_change_the_run():
-    plain, recorded = _trainer("ddpg", 600), _trainer("ddpg", 600)
+    plain, recorded = _trainer("ddpg", 600), _trainer("ddpg", 600, look_inside=True)
     plain.run(steps=300)
     for _ in range(3):
         recorded.step(100)
@@ -89,22 +90,71 @@ def test_recording_an_update_does_not_change_the_run():
     assert _same(plain.agent.act_batch(plain.obs[None]), recorded.agent.act_batch(plain.obs[None]))
 
 
-def test_a_dqn_update_record_holds_its_target_loss_and_greedy_actions():
-    trainer = _trainer("dqn", 1200)
+@pytest.mark.parametrize("changes", [{}, {"target_network": False}])
+def test_a_dqn_update_record_holds_its_target_loss_and_greedy_actions(changes):
+    trainer = _trainer("dqn", 1200, **changes)
     agent = trainer.agent
     before, batch = copy.deepcopy(agent), trainer.buffer.sample(16)
-    stats, record = traced_update(agent, batch, step=1200, update=trainer.updates + 1)
+    _, record = traced_update(agent, batch, step=1200, update=trainer.updates + 1)
     rows = record.rows
+    bootstrap = before.q_targ if before.config.target_network else before.q_net
     with torch.no_grad():
-        q_next_all = before.q_targ(batch.next_obs)
+        q_next_all = bootstrap(batch.next_obs)
         q_all = before.q_net(batch.obs)
-    assert _same(rows["y"], before.td_target(batch))
+    y = before.td_target(batch)
+    loss, q = before.td_loss(batch, y)
+    assert _same(rows["y"], y) and _same(rows["q"], q.detach())
     assert _same(rows["q_next"], q_next_all.max(dim=1).values)
     assert _same(rows["a_next"], q_next_all.argmax(dim=1))
     assert _same(rows["greedy"], q_all.argmax(dim=1))
-    assert record.totals["td_loss"] == pytest.approx(stats["td_loss"])
+    assert record.totals["td_loss"] == pytest.approx(loss.item())
     with torch.no_grad():
         assert _same(rows["greedy_after"], agent.q_net(batch.obs).argmax(dim=1))
+        assert _same(rows["q_after"], agent.q_net(batch.obs).gather(1, batch.action[:, None])[:, 0])
+
+
+def test_a_dqn_record_says_when_its_update_copied_the_target():
+    trainer = _trainer("dqn", 1_000, target_update_every=10)  # the warm-up ends at 1,000
+    records = [trainer.step(1) and trainer.last_update for _ in range(10)]
+    copied = [r.totals["copied"] for r in records]
+    assert copied == [0.0] * 9 + [1.0]  # the 10th exploring step copies theta into theta^-
+    assert records[-1].totals["target_distance_after"] == 0.0
+    assert records[-1].totals["target_distance_before"] > 0.0
+
+
+def test_with_batch_norm_the_record_reads_mu_in_evaluation_mode_and_changes_nothing():
+    plain, recorded = _trainer("ddpg", 600, batch_norm=True), _trainer("ddpg", 600, batch_norm=True)
+    before = copy.deepcopy(recorded.agent)
+    recorded.step(1)
+    plain.run(steps=1)
+    batch_obs = torch.as_tensor(recorded.last_update.rows["obs"])
+    with torch.no_grad():
+        before.actor.eval()
+        assert _same(recorded.last_update.rows["mu"], before.actor(batch_obs))
+    plain.run(steps=300)
+    recorded.run(steps=300)
+    assert _history(plain) == _history(recorded)
+
+
+def test_with_several_updates_per_step_the_last_one_is_recorded():
+    trainer = _trainer("ddpg", 600, updates_per_step=3)
+    trainer.step(2)
+    assert trainer.last_update.update == trainer.updates == 3 * 102
+
+
+def test_an_update_that_fails_leaves_no_spy_or_hook_behind(monkeypatch):
+    trainer = _trainer("ddpg", 600)
+    agent = trainer.agent
+
+    def broken(*_):
+        raise RuntimeError("boom")
+
+    monkeypatch.setattr(agent.actor_opt, "step", broken)
+    with pytest.raises(RuntimeError, match="boom"):
+        traced_update(agent, trainer.buffer.sample(8), step=600, update=1)
+    assert not {"critic_target", "critic_loss", "actor_loss", "update_targets"} & set(vars(agent))
+    nets = (agent.actor, agent.critic, agent.actor_targ, agent.critic_targ)
+    assert not any(net._forward_hooks for net in nets)
 
 
 def test_do_one_update_is_one_learning_step_without_an_env_step():
@@ -117,13 +167,16 @@ def test_do_one_update_is_one_learning_step_without_an_env_step():
         Trainer("ddpg", get_algo("ddpg").config(), "Pendulum-v1").update_once()
 
 
-def test_pausing_records_one_more_step_once_learning_has_begun():
-    warming = _trainer("ddpg", 100)
+def test_pausing_records_one_more_step_once_learning_has_begun_where_a_page_looks_inside():
+    warming = _trainer("ddpg", 100, look_inside=True)
     warming.on_pause()
     assert warming.steps == 100 and warming.last_update is None
-    learning = _trainer("ddpg", 600)
+    learning = _trainer("ddpg", 600, look_inside=True)
     learning.on_pause()
     assert learning.steps == 601 and learning.last_update.step == 601
+    plain = _trainer("ddpg", 600)  # the other lessons: Pause takes no step
+    plain.on_pause()
+    assert plain.steps == 600 and plain.last_update is None
 
 
 def test_the_buffer_view_counts_the_warmup_and_what_a_full_buffer_dropped():
@@ -156,7 +209,7 @@ def test_the_timeline_keeps_at_most_its_limit_evenly_spaced_and_the_newest():
 
 def test_a_replica_gets_the_timeline_and_the_last_update():
     config = get_algo("ddpg").config()
-    build = recipe("ddpg", "Pendulum-v1", seed=2, eval_every=200, keep_timeline=True)
+    build = recipe("ddpg", "Pendulum-v1", seed=2, eval_every=200, look_inside=True)
     trainer, replica = build(config), build(config)
     for _ in range(4):
         trainer.step(300)

@@ -1,6 +1,6 @@
 """The agent's past: a bounded set of snapshots taken at its evaluations.
 
-At every evaluation the trainer (``Trainer(keep_timeline=True)``) hands ``Timeline.add``
+At every evaluation the trainer (``Trainer(look_inside=True)``) hands ``Timeline.add``
 the online networks' weights (the targets are left out: the lessons' maps draw the
 online actor and critic) and the greedy episode from the first evaluation start. At most
 ``MAX_SNAPSHOTS`` are kept: when one more would not fit, every other one goes, so the

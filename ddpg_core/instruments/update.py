@@ -7,8 +7,9 @@ mu(s) before and after the actor's step; per minibatch the losses and how far th
 networks are from the online ones before and after their update. The numbers are not
 recomputed: each is captured from the update as it runs, by wrapping the agent's methods
 (``critic_target``, ``critic_loss``, ...) and hooking its networks' outputs for that one
-call, so they are what the agent computed, to the last bit. What is measured *after* the
-step (mu(s), Q(s, a), the greedy action) is evaluated once the update has finished.
+call, so they are what the agent computed, to the last bit. mu(s) before and after the
+step, and Q(s, a) and the greedy action after it, are evaluated around the update, in
+evaluation mode (with batch norm: running statistics, which no batch moves).
 """
 
 from __future__ import annotations
@@ -137,6 +138,8 @@ def _trace_actor_critic(agent: DDPGAgent, batch: Batch):
     def store(*names: str) -> Callable[[Any], None]:
         return lambda out: seen.update(zip(names, out if len(names) > 1 else (out,), strict=True))
 
+    with torch.no_grad(), evaluating(agent.actor):  # (eval mode: no batch-norm statistics move)
+        mu_before = agent.actor(batch.obs)
     nets = [agent.actor, agent.critic, agent.actor_targ, agent.critic_targ]
     with contextlib.ExitStack() as stack:
         stack.enter_context(_outputs(nets, keep))
@@ -160,7 +163,7 @@ def _trace_actor_critic(agent: DDPGAgent, batch: Batch):
         "q": _np(seen["q"]),
         "td": _np(seen["y"] - seen["q"]),
         "q_after": _np(q_after),
-        "mu": _np(seen["mu"]),
+        "mu": _np(mu_before),
         "dq_da": _np(-n * seen["mu"].grad),
         "mu_after": _np(mu_after),
     }

@@ -13,6 +13,7 @@ function here takes the page's live-trainer key and the replica, so a page calls
 from __future__ import annotations
 
 import copy
+import weakref
 from collections.abc import Callable
 
 import numpy as np
@@ -59,7 +60,8 @@ ONLINE_BOOTSTRAP = (
 ACTION_NOTE = {
     "actor-critic": "The action $a_i$ is the one stored: the actor's plus exploration noise "
     "(or a random one, during the warm-up).",
-    "dqn": "The action $a_i$ is the torque of the bin taken (ε-greedy), as stored.",
+    "dqn": "The action $a_i$ is the torque of the bin taken, as stored: ε-greedy, or uniform "
+    "at random during the warm-up.",
 }
 NOTES = {
     "target": "The bootstrap: the target networks' view of the next state (without target "
@@ -68,12 +70,18 @@ NOTES = {
     "td": "How far the critic's $Q(s_i, a_i)$ is from its target $y_i$: the TD error $\\delta_i$.",
     "loss": "One gradient step on the mean over the whole minibatch moves $Q(s_i, a_i)$ "
     "towards $y_i$ (or, since all rows share the weights, sometimes away).",
-    "actor": "The actor's step follows the average of $\\partial Q/\\partial a$ over all rows "
-    "(the critic after its own step), chained into μ's weights: $\\mu(s_i)$ moves with its "
-    "row's slope only as far as the rows agree.",
+    "huber": "ℓ is the Huber loss: $\\tfrac12\\delta^2$ for $|\\delta| \\le 1$, "
+    "$|\\delta| - \\tfrac12$ beyond, so a row with a large error pulls with its sign only "
+    "(the DQN paper's error clipping). One gradient step on the mean moves $Q(s_i, a_i)$ "
+    "towards $y_i$ (or, since all rows share the weights, sometimes away).",
+    "actor": "The actor's gradient is the mean over the rows of "
+    "$\\partial Q/\\partial a_i \\cdot \\nabla_\\theta \\mu(s_i)$, with the critic after its "
+    "own step; Adam rescales the step. So $\\mu(s_i)$ follows its own row's slope only as "
+    "far as the other rows pull the shared weights the same way.",
     "greedy": "The action the network prefers at $s_i$, before and after the step.",
-    "targets": "How far the targets trail the online networks, just before and just after "
-    "their update at the end of the step.",
+    "targets": "How far the targets trail the online networks (actor's and critic's "
+    "distances added), just before and just after their update at the end of the step. A "
+    "soft update leaves exactly (1 − τ) of the distance; a copy leaves none.",
 }
 
 
@@ -89,12 +97,13 @@ def one_update(
     if run.running:
         st.caption("Pause, or press Step, to stop the clock and read one update's numbers.")
         return
-    st.button(
+    if st.button(
         "Do one update", key=f"{key}.one_update", icon=":material/exposure_plus_1:",
-        on_click=run.apply, args=("Could not do one update", Trainer.update_once),
         disabled=trainer.steps == 0 or trainer.diverged or not run.alive,
         help="Exactly one gradient update on a fresh minibatch, with no environment step.",
-    )  # fmt: skip
+    ):  # fmt: skip
+        run.apply("Could not do one update", Trainer.update_once)
+        st.rerun()  # the whole page: the maps and charts show the updated networks too
     record = trainer.last_update
     if record is None:
         st.caption(
@@ -110,11 +119,18 @@ def one_update(
     for name, latex in update_equations(record, i, action_value):
         left, right = st.columns([3, 2], vertical_alignment="center")
         left.latex(latex)
-        left.caption(ONLINE_BOOTSTRAP if (name, record.target_rule) == ("target", "none")
-                     else NOTES[name])  # fmt: skip
+        left.caption(_note(record, name))
         code, where = source_line(*_code(record, name))
         right.code(code, language="python", wrap_lines=True)
         right.caption(where)
+
+
+def _note(record, name: str) -> str:
+    if (name, record.target_rule) == ("target", "none"):
+        return ONLINE_BOOTSTRAP
+    if (name, record.kind) == ("loss", "dqn"):
+        return NOTES["huber"]
+    return NOTES[name]
 
 
 def _code(record, name: str) -> tuple:
@@ -131,16 +147,32 @@ def _action(record, i: int, action_value) -> str:
 
 
 def _record_caption(record, trainer: Trainer) -> None:
-    how = (
-        "a **Do one update**: a fresh minibatch, no environment step"
-        if record.extra
-        else "the last update before the run stopped"
-    )
+    config = trainer.config
+    if record.extra:
+        batch = "a fresh minibatch" if config.replay else "the last transition again (no replay)"
+        how = f"a **Do one update**: {batch}, no environment step"
+    else:
+        k = config.updates_per_step
+        which = "update" if k == 1 else f"last of the {k} updates"
+        how = (
+            f"the {which} of the last environment step (Pause ends with one more step, to "
+            "record it)"
+        )
     later = trainer.updates - record.update
     since = f" The run has made {later:,} updates since." if later else ""
     st.caption(
         f"Update {record.update:,}, at environment step {record.step:,}: {how}. Its minibatch "
-        f"holds {_count(record.size, 'transition')}; γ = {record.gamma:g}.{since}"
+        f"holds {_count(record.size, 'transition')}; γ = {record.gamma:g}.{since}{_bn(config)}"
+    )
+
+
+def _bn(config) -> str:
+    if not getattr(config, "batch_norm", False):
+        return ""
+    return (
+        " With batch normalisation the rows are coupled through the batch's statistics: "
+        "∂Q/∂a is the gradient the actor's step used, and μ(s) and Q(s, a) after the step are "
+        "read in evaluation mode."
     )
 
 
@@ -170,7 +202,10 @@ def replay_contents(key: str, trainer: Trainer, env_id: str) -> None:
         f"{key}.buffer", token, lambda: run.apply("Could not read the replay buffer", buffer_view),
         min_interval_s=BUFFER_REDRAW_S if run.running else 0.0,
     )  # fmt: skip
-    if view is None or view.size == 0:
+    if view is None:
+        st.caption("The buffer could not be read: see the message above.")
+        return
+    if view.size == 0:
         st.caption("The buffer fills from the first step on.")
         return
     by = st.radio("Colour by", ["age", "reward"], horizontal=True, key=f"{key}.buffer_colour")
@@ -246,7 +281,7 @@ def agent_at(key: str, trainer: Trainer):
 
 def _timeline_caption(trainer: Trainer) -> str:
     timeline = trainer.timeline
-    spacing = "every evaluation" if timeline.every == 1 else f"every {timeline.every}th evaluation"
+    spacing = "every evaluation" if timeline.every == 1 else f"one evaluation in {timeline.every}"
     return (
         f"The trainer keeps {_count(len(timeline.snapshots), 'snapshot')} of the networks (at "
         f"most {MAX_SNAPSHOTS}: {spacing}, evenly thinned as training goes on, and the "
@@ -256,10 +291,12 @@ def _timeline_caption(trainer: Trainer) -> str:
 
 
 def _past_agent(key: str, trainer: Trainer, snap: AgentSnapshot):
+    """A copy of the replica's agent (one per run: a new run gets a new copy) with the
+    snapshot's weights."""
     slot = f"{key}.timeline.agent"
     held = st.session_state.get(slot)
-    if held is None or held[0] != id(trainer):
-        held = [id(trainer), copy.deepcopy(trainer.agent), None]
+    if held is None or held[0]() is not trainer:
+        held = [weakref.ref(trainer), copy.deepcopy(trainer.agent), None]
         st.session_state[slot] = held
     if held[2] != snap.step:
         held[1].load_state_dict(snap.weights)
@@ -278,7 +315,7 @@ def greedy_replay(key: str, env_id: str, snap: AgentSnapshot | None, trainer: Tr
         lambda: viz.episode_gif(env_id, snap.episode, max_s=5.0),
     )  # fmt: skip
     faster = f", played {speed:.1f}× faster" if speed > 1.05 else ""
-    st.image(gif, caption=f"The greedy actor at the evaluation of step {snap.step:,}, from the "
+    st.image(gif, caption=f"The greedy policy at the evaluation of step {snap.step:,}, from the "
              f"first of its starts{faster} (mean return over all of them: "
              f"{snap.eval_return:.0f})")  # fmt: skip
 

@@ -73,14 +73,24 @@ def _y_latex(record, rows, i: int, bootstrap: str) -> str:
     )
 
 
-def _critic_lines(record, rows, i: int, loss_name: str, loss: float) -> list[tuple[str, str]]:
-    q, q_after = rows["q"][i], rows["q_after"][i]
+def huber(delta: float) -> float:
+    """The Huber loss of one TD error: delta^2 / 2 within [-1, 1], |delta| - 1/2 beyond."""
+    return 0.5 * delta**2 if abs(delta) <= 1 else abs(delta) - 0.5
+
+
+def _critic_lines(record, rows, i: int, loss: str, value: float) -> list[tuple[str, str]]:
+    """The TD error and the minibatch's loss (``loss``: its definition, in LaTeX)."""
+    q, q_after, delta = rows["q"][i], rows["q_after"][i], float(rows["td"][i])
+    row_term = (
+        rf"\ell(\delta_i) = {num(huber(delta))}" if record.kind == "dqn"
+        else rf"\delta_i^2 = {num(delta**2)}"
+    )  # fmt: skip
     return [
         ("td", rf"\delta_i = y_i - Q(s_i, a_i) = {num(rows['y'][i])} - {par(q)}"
-               rf" = \mathbf{{{num(rows['td'][i])}}}"),
-        ("loss", rf"\begin{{aligned}} {loss_name} &= {num(loss)}\quad\text{{(over "
-                 rf"{_rows(record.size)})}} \\ \text{{after the step: }} Q(s_i, a_i) &= "
-                 rf"{num(q_after)} \end{{aligned}}"),
+               rf" = \mathbf{{{num(delta)}}}"),
+        ("loss", rf"\begin{{aligned}} {loss} &= {num(value)}\quad\text{{(over "
+                 rf"{_rows(record.size)}; this row: }} {row_term}) \\"
+                 rf" \text{{after the step: }} Q(s_i, a_i) &= {num(q_after)} \end{{aligned}}"),
     ]  # fmt: skip
 
 
@@ -92,7 +102,8 @@ def _actor_critic_equations(record, rows, totals, i: int) -> list[tuple[str, str
         ("target", rf"{actor}(s'_i) = {mu_next},\quad {target}(s'_i, {actor}(s'_i)) = "
                    rf"{num(rows['q_next'][i])}"),
         ("y", _y_latex(record, rows, i, rf"{target}(s'_i, {actor}(s'_i))")),
-        *_critic_lines(record, rows, i, "L", totals["critic_loss"]),
+        *_critic_lines(record, rows, i, r"L = \tfrac1N \textstyle\sum_j \delta_j^2",
+                       totals["critic_loss"]),
         ("actor", rf"\left.\tfrac{{\partial Q}}{{\partial a}}\right|_{{s_i,\,\mu(s_i)}} = "
                   rf"{num(_first(rows['dq_da'][i]))},\quad \mu(s_i): {num(_first(rows['mu'][i]))}"
                   rf" \to {num(_first(rows['mu_after'][i]))}"),
@@ -108,7 +119,8 @@ def _dqn_equations(record, rows, totals, i: int, action_value) -> list[tuple[str
         ("target", rf"\max_{{a'}} Q(s'_i, a' | {target}) = {num(rows['q_next'][i])}\quad"
                    rf"\text{{at }} a' = {action_value(a_next):.3g}"),
         ("y", _y_latex(record, rows, i, rf"\max_{{a'}} Q(s'_i, a' | {target})")),
-        *_critic_lines(record, rows, i, r"L(\theta)", totals["td_loss"]),
+        *_critic_lines(record, rows, i, r"L(\theta) = \tfrac1N \textstyle\sum_j \ell(\delta_j)",
+                       totals["td_loss"]),
         ("greedy", rf"\arg\max_a Q(s_i, a):\ {action_value(greedy):.3g} \to "
                    rf"{action_value(after):.3g}"),
     ]  # fmt: skip
@@ -120,16 +132,17 @@ def _target_lines(record, totals) -> list[tuple[str, str]]:
     if before is None:
         return []
     if record.kind == "dqn":
-        copied = r"\text{copied now}" if totals["copied"] else r"\text{no copy this time}"
-        return [("targets", rf"\theta^- \leftarrow \theta \text{{ every }} C \text{{ steps}}:"
-                            rf"\quad \lVert\theta - \theta^-\rVert = {num(before)} \to "
-                            rf"{num(after)}\ ({copied})")]  # fmt: skip
+        moved = r"\text{copied now}" if totals["copied"] else r"\text{no copy this time}"
+        return [("targets", rf"\theta^- \leftarrow \theta \text{{ every }} C \text{{ env "
+                            rf"steps}}:\quad \lVert\theta - \theta^-\rVert = {num(before)}"
+                            rf" \to {num(after)}\ ({moved})")]  # fmt: skip
     rule = {
         "soft": r"\theta' \leftarrow \tau\theta + (1 - \tau)\theta'",
         "copy every C": r"\theta' \leftarrow \theta \text{ every } C \text{ updates}",
     }[record.target_rule]
-    return [("targets", rf"{rule}:\quad \lVert\theta - \theta'\rVert = {num(before)} \to "
-                        rf"{num(after)}")]  # fmt: skip
+    distance = r"\lVert\theta^\mu - \theta^{\mu'}\rVert + \lVert\theta^Q - \theta^{Q'}\rVert"
+    return [("targets", rf"\begin{{aligned}} &{rule}: \\ &{distance} = {num(before)} \to "
+                        rf"{num(after)} \end{{aligned}}")]  # fmt: skip
 
 
 def buffer_scatter(

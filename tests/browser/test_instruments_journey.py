@@ -5,6 +5,7 @@ import re
 
 import pytest
 from conftest import App
+from playwright.sync_api import Error as PlaywrightError
 from playwright.sync_api import TimeoutError as PlaywrightTimeoutError
 
 pytestmark = pytest.mark.browser
@@ -23,6 +24,22 @@ def _td_numbers(app: App) -> tuple[float, float, float]:
     tail = tex.split("Q(s_i, a_i) =", 1)[1]
     y, q, delta = (float(v) for v in re.findall(NUMBER, tail))
     return y, q, delta
+
+
+def _drawn(app: App, chart) -> bytes:
+    """The chart's pixels once the page has drawn every element (again if a redraw
+    replaced the chart while it was being read)."""
+    for _ in range(3):
+        app.page.wait_for_function(
+            "document.querySelectorAll('[data-testid=stSkeleton]').length == 0"
+        )
+        chart.locator(".heatmaplayer image").wait_for()
+        app.page.wait_for_timeout(500)  # plotly swaps the heatmap's image
+        try:
+            return chart.screenshot()
+        except PlaywrightError:  # detached by a redraw: read the new one
+            continue
+    raise AssertionError("the chart kept being replaced")
 
 
 def _scrub_to_start(app: App) -> None:
@@ -50,19 +67,17 @@ def test_a_learner_reads_one_update_and_scrubs_the_timeline_back(app: App):
     y, q, delta = _td_numbers(app)
     assert y - q == pytest.approx(delta, abs=1e-3 * max(1.0, abs(y)))  # 4 significant digits
 
+    actor_map = page.locator(".js-plotly-plot").filter(has_text="Actor μ(s)").first
+    before = _drawn(app, actor_map)
     page.get_by_role("button", name="Do one update").click()
     app.wait_idle()
     page.get_by_text("Update 101, at environment step 600").wait_for()
+    assert _drawn(app, actor_map) != before  # the whole page shows the updated actor
 
     _step(app, 3)  # 1,200 steps: snapshots at 500 and 1,000
-    actor_map = page.locator(".js-plotly-plot").filter(has_text="Actor μ(s)").first
-    actor_map.locator(".heatmaplayer image").wait_for()
-    now = actor_map.screenshot()
+    now = _drawn(app, actor_map)
     _scrub_to_start(app)
-    page.wait_for_function("document.querySelectorAll('[data-testid=stSkeleton]').length == 0")
-    actor_map.locator(".heatmaplayer image").wait_for()
-    page.wait_for_timeout(500)  # plotly swaps the heatmap's image
-    assert actor_map.screenshot() != now
+    assert _drawn(app, actor_map) != now
     page.get_by_text("Stored states s: a uniform sample of 1,000 of 1,200").wait_for()
     app.shot("ddpg-look-inside")
     app.assert_no_exception()
