@@ -11,7 +11,7 @@ import torch
 from ddpg_core.agents import get_algo
 from ddpg_core.config import ConfigError
 from ddpg_core.instruments.replay import buffer_view
-from ddpg_core.instruments.timeline import AgentSnapshot, Timeline
+from ddpg_core.instruments.timeline import MAX_BYTES, MAX_SNAPSHOTS, AgentSnapshot, Timeline
 from ddpg_core.instruments.update import traced_update
 from ddpg_core.nets import descend
 from ddpg_core.snapshot import apply, mark, snapshot
@@ -205,6 +205,18 @@ def test_the_timeline_keeps_at_most_its_limit_evenly_spaced_and_the_newest():
     kept = [s.index for s in timeline.snapshots]
     assert kept[:-1] == list(range(0, 40, timeline.every))[: len(kept) - 1]
     assert timeline.every == 8 and timeline.at(115).step == 80
+
+
+def test_large_networks_keep_fewer_snapshots_within_the_memory_bound():
+    trainer = Trainer("ddpg", get_algo("ddpg").config("paper"), "Pendulum-v1", look_inside=True,
+                      eval_every=10, eval_episodes=1)  # fmt: skip
+    trainer.run(steps=400)
+    timeline = trainer.timeline
+    assert timeline.limit == 16 and len(timeline.snapshots) <= 16
+    assert timeline.nbytes <= MAX_BYTES
+    small = _trainer("ddpg", 0, look_inside=True)
+    small.evaluate()
+    assert small.timeline.limit == MAX_SNAPSHOTS
 
 
 def test_a_replica_gets_the_timeline_and_the_last_update():

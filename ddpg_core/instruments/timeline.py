@@ -3,9 +3,11 @@
 At every evaluation the trainer (``Trainer(look_inside=True)``) hands ``Timeline.add``
 the online networks' weights (the targets are left out: the lessons' maps draw the
 online actor and critic) and the greedy episode from the first evaluation start. At most
-``MAX_SNAPSHOTS`` are kept: when one more would not fit, every other one goes, so the
-kept snapshots stay evenly spaced (every ``every``-th evaluation) as training goes on,
-plus the newest. ``nbytes`` says what they take.
+``MAX_SNAPSHOTS`` are kept, and fewer where that many would take more than ``MAX_BYTES``
+(large networks): when one more would not fit, every other one goes, so the kept
+snapshots stay evenly spaced (every ``every``-th evaluation) as training goes on, plus the
+newest. ``nbytes`` says what they take (in the trainer's process, and as much again in the
+page's replica).
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ from typing import Any
 import numpy as np
 
 MAX_SNAPSHOTS = 50
+MAX_BYTES = 16_000_000  # per run, on each side: the paper's 400-300 networks fit 16 snapshots
 
 
 @dataclass
@@ -56,6 +59,8 @@ class Timeline:
     snapshots: list[AgentSnapshot] = field(default_factory=list)
 
     def add(self, snapshot: AgentSnapshot) -> None:
+        if not self.snapshots:  # the networks' size is known now
+            self.limit = min(self.limit, max(4, MAX_BYTES // max(1, snapshot.nbytes)))
         if self.snapshots and self.snapshots[-1].index % self.every:
             self.snapshots.pop()  # the previous newest, off the even spacing
         self.snapshots.append(snapshot)

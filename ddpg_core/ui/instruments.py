@@ -23,7 +23,7 @@ from ddpg_core import viz
 from ddpg_core.agents import DDPGAgent, DQNAgent
 from ddpg_core.envs.views import STATE_AXES
 from ddpg_core.instruments.replay import BufferView, buffer_view
-from ddpg_core.instruments.timeline import MAX_SNAPSHOTS, AgentSnapshot
+from ddpg_core.instruments.timeline import AgentSnapshot
 from ddpg_core.trainer import Trainer
 from ddpg_core.ui.code import source_line
 from ddpg_core.ui.live import live_run
@@ -284,7 +284,7 @@ def _timeline_caption(trainer: Trainer) -> str:
     spacing = "every evaluation" if timeline.every == 1 else f"one evaluation in {timeline.every}"
     return (
         f"The trainer keeps {_count(len(timeline.snapshots), 'snapshot')} of the networks (at "
-        f"most {MAX_SNAPSHOTS}: {spacing}, evenly thinned as training goes on, and the "
+        f"most {timeline.limit}: {spacing}, evenly thinned as training goes on, and the "
         f"newest), with each evaluation's first greedy episode: "
         f"{timeline.nbytes / 1e6:.1f} MB in the trainer's process, and as much in this page's."
     )
