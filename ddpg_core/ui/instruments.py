@@ -53,6 +53,17 @@ UPDATE_CODE = {
     },
 }
 HARD_COPY = (DDPGAgent.update_targets, "hard_update(self._targets")
+DQN_NOTES = {
+    "target": "The bootstrap: the target network θ⁻'s best value at the next state, and the "
+    "action that has it.",
+    "td": "How far the network's $Q(s_i, a_i)$ is from its target $y_i$: the TD error $\\delta_i$.",
+    "loss": "ℓ is the Huber loss: $\\tfrac12\\delta^2$ for $|\\delta| \\le 1$, "
+    "$|\\delta| - \\tfrac12$ beyond, so a row with a large error pulls with its sign only "
+    "(the DQN paper's error clipping). One gradient step on the mean moves $Q(s_i, a_i)$ "
+    "towards $y_i$ (or, since all rows share the weights, sometimes away).",
+    "targets": "How far θ⁻ trails θ, just before and just after the copy that ends the step "
+    "every C env steps (a copy sets the distance to 0).",
+}
 ONLINE_BOOTSTRAP = (
     "The bootstrap: the online networks' own view of the next state (there are no target "
     "networks here, so every update moves its own target)."
@@ -69,10 +80,6 @@ NOTES = {
     "y": "$d_i = 1$ only where the episode terminated; a time limit still bootstraps.",
     "td": "How far the critic's $Q(s_i, a_i)$ is from its target $y_i$: the TD error $\\delta_i$.",
     "loss": "One gradient step on the mean over the whole minibatch moves $Q(s_i, a_i)$ "
-    "towards $y_i$ (or, since all rows share the weights, sometimes away).",
-    "huber": "ℓ is the Huber loss: $\\tfrac12\\delta^2$ for $|\\delta| \\le 1$, "
-    "$|\\delta| - \\tfrac12$ beyond, so a row with a large error pulls with its sign only "
-    "(the DQN paper's error clipping). One gradient step on the mean moves $Q(s_i, a_i)$ "
     "towards $y_i$ (or, since all rows share the weights, sometimes away).",
     "actor": "The actor's gradient is the mean over the rows of "
     "$\\partial Q/\\partial a_i \\cdot \\nabla_\\theta \\mu(s_i)$, with the critic after its "
@@ -128,8 +135,8 @@ def one_update(
 def _note(record, name: str) -> str:
     if (name, record.target_rule) == ("target", "none"):
         return ONLINE_BOOTSTRAP
-    if (name, record.kind) == ("loss", "dqn"):
-        return NOTES["huber"]
+    if record.kind == "dqn":
+        return DQN_NOTES.get(name, NOTES[name])
     return NOTES[name]
 
 

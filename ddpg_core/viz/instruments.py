@@ -89,8 +89,8 @@ def _critic_lines(record, rows, i: int, loss: str, value: float) -> list[tuple[s
         ("td", rf"\delta_i = y_i - Q(s_i, a_i) = {num(rows['y'][i])} - {par(q)}"
                rf" = \mathbf{{{num(delta)}}}"),
         ("loss", rf"\begin{{aligned}} {loss} &= {num(value)}\quad\text{{(over "
-                 rf"{_rows(record.size)}; this row: }} {row_term}) \\"
-                 rf" \text{{after the step: }} Q(s_i, a_i) &= {num(q_after)} \end{{aligned}}"),
+                 rf"{_rows(record.size)})}} \\ \text{{this row: }} {row_term}, &\quad"
+                 rf" \text{{after the step: }} Q(s_i, a_i) = {num(q_after)} \end{{aligned}}"),
     ]  # fmt: skip
 
 
@@ -133,9 +133,10 @@ def _target_lines(record, totals) -> list[tuple[str, str]]:
         return []
     if record.kind == "dqn":
         moved = r"\text{copied now}" if totals["copied"] else r"\text{no copy this time}"
-        return [("targets", rf"\theta^- \leftarrow \theta \text{{ every }} C \text{{ env "
-                            rf"steps}}:\quad \lVert\theta - \theta^-\rVert = {num(before)}"
-                            rf" \to {num(after)}\ ({moved})")]  # fmt: skip
+        rule = r"\theta^- \leftarrow \theta \text{ every } C \text{ env steps}"
+        distance = rf"\lVert\theta - \theta^-\rVert = {num(before)} \to {num(after)}"
+        return [("targets", rf"\begin{{aligned}} &{rule}: \\ &{distance}\ ({moved})"
+                            r" \end{aligned}")]  # fmt: skip
     rule = {
         "soft": r"\theta' \leftarrow \tau\theta + (1 - \tau)\theta'",
         "copy every C": r"\theta' \leftarrow \theta \text{ every } C \text{ updates}",
