@@ -10,22 +10,12 @@ number of snapshots the timeline keeps for each (``timeline.MAX_BYTES``).
 
 from __future__ import annotations
 
-import time
-from collections.abc import Callable
-
+from bench.figure_cost import ms_per_call as ms
 from ddpg_core.agents import get_algo
 from ddpg_core.instruments.replay import buffer_view
 from ddpg_core.instruments.update import traced_update
 from ddpg_core.nets import set_torch_threads
 from ddpg_core.trainer import Trainer
-
-
-def ms(call: Callable[[], object], repeats: int) -> float:
-    call()
-    start = time.perf_counter()
-    for _ in range(repeats):
-        call()
-    return 1e3 * (time.perf_counter() - start) / repeats
 
 
 def main() -> None:
