@@ -150,9 +150,7 @@ class Trainer:
         """
         if steps is None and budget_s is None:
             raise ValueError("run() needs steps or budget_s")
-        if self._pending is not None:
-            self.agent.configure(self._pending)
-            self.config, self._pending = self._pending, None
+        self._take_pending()
         self._chunk_start, done = time.perf_counter(), 0
         deadline = self._chunk_start + budget_s if budget_s is not None else math.inf
         try:
@@ -166,6 +164,12 @@ class Trainer:
             self.wall_s, self._chunk_start = self.elapsed_s(), None
             self._record_update = False
         return done
+
+    def _take_pending(self) -> None:
+        """Apply the knobs handed over by ``set_config`` since the last chunk."""
+        if self._pending is not None:
+            self.agent.configure(self._pending)
+            self.config, self._pending = self._pending, None
 
     def step(self, steps: int) -> int:
         """The Step button: ``steps`` env steps, the last one's update recorded."""
@@ -185,6 +189,7 @@ class Trainer:
             raise ConfigError(f"{self.algo.title} has no single-update view")
         if len(self.buffer) == 0 or self.diverged:
             raise ConfigError("there is no transition to learn from yet: Step first")
+        self._take_pending()  # a knob moved while paused applies to this update
         self._record_update = True
         try:
             self._update(self._minibatch(), extra=True)

@@ -2,6 +2,7 @@
 agent's own, the buffer view counts right, the timeline stays bounded and even."""
 
 import copy
+import dataclasses
 import pickle
 
 import numpy as np
@@ -165,6 +166,13 @@ def test_do_one_update_is_one_learning_step_without_an_env_step():
     assert record.extra and record.update == updates + 1 and record.size == 128
     with pytest.raises(ConfigError, match="Step first"):
         Trainer("ddpg", get_algo("ddpg").config(), "Pendulum-v1").update_once()
+
+
+def test_do_one_update_takes_a_knob_moved_while_paused():
+    trainer = _trainer("ddpg", 600)
+    trainer.set_config(dataclasses.replace(trainer.config, tau=1.0))
+    record = trainer.update_once()
+    assert record.totals["target_distance_after"] == pytest.approx(0.0, abs=1e-6)
 
 
 def test_pausing_records_one_more_step_once_learning_has_begun_where_a_page_looks_inside():

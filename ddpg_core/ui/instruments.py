@@ -88,7 +88,8 @@ NOTES = {
     "greedy": "The action the network prefers at $s_i$, before and after the step.",
     "targets": "How far the targets trail the online networks (actor's and critic's "
     "distances added), just before and just after their update at the end of the step. A "
-    "soft update leaves exactly (1 − τ) of the distance; a copy leaves none.",
+    "soft update leaves exactly (1 − τ) of the distance; a copy leaves none. Try it: set "
+    "τ = 1 in the sidebar and press Do one update.",
 }
 
 
