@@ -313,9 +313,13 @@ def _past_agent(key: str, trainer: Trainer, snap: AgentSnapshot):
 
 
 def greedy_replay(key: str, env_id: str, snap: AgentSnapshot | None, trainer: Trainer) -> None:
-    """The greedy episode of the picked snapshot (the newest one at "now") as a GIF."""
+    """The greedy episode of the picked snapshot as a GIF; at "now", the newest one's, once
+    paused (while training, a new one every evaluation would cost more than it shows)."""
     if snap is None:
         if not (trainer.timeline and trainer.timeline.snapshots):
+            return
+        if live_run(key).running:
+            st.caption("Move the slider back to replay the greedy policy of an evaluation.")
             return
         snap = trainer.timeline.snapshots[-1]
     gif, speed = session_memo(
