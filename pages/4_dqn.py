@@ -20,7 +20,13 @@ from ddpg_core.ui import (
 )
 from ddpg_core.ui.entry import require_app_navigation
 from ddpg_core.ui.experiment import experiments_section
-from ddpg_core.ui.instruments import agent_at, greedy_replay, one_update, replay_contents
+from ddpg_core.ui.instruments import (
+    LOOK_INSIDE_S,
+    agent_at,
+    greedy_replay,
+    one_update,
+    replay_contents,
+)
 from ddpg_core.ui.links import settings_link
 
 require_app_navigation()
@@ -224,9 +230,8 @@ st.caption(
     "returns."
 )
 if config is not None:
-    live_trainer(
-        "dqn", build, config, [Drawing(render), Drawing(look_inside, 2.0)], settings={"seed": seed}
-    )
+    drawings = [Drawing(render), Drawing(look_inside, LOOK_INSIDE_S)]
+    live_trainer("dqn", build, config, drawings, settings={"seed": seed})
 
 # --------------------------------------------------------------------- the math
 st.subheader("The equations, beside the code that computes them")

@@ -22,7 +22,7 @@ from ddpg_core.ui import (
 )
 from ddpg_core.ui.entry import require_app_navigation
 from ddpg_core.ui.experiment import experiments_section
-from ddpg_core.ui.instruments import agent_at, greedy_replay, one_update
+from ddpg_core.ui.instruments import LOOK_INSIDE_S, agent_at, greedy_replay, one_update
 from ddpg_core.ui.links import link_number, settings_link
 
 require_app_navigation()
@@ -305,9 +305,8 @@ state = np.array([theta, thetadot])
 scene_col.plotly_chart(viz.scene_figure(ENV_ID, state).update_layout(height=180), key="dpg.scene")
 obs = ANGLE_GRIDS[ENV_ID].obs(np.array([theta]), np.array([thetadot]))[0]
 if config is not None:
-    live_trainer(
-        "dpg", build, config, [Drawing(render), Drawing(look_inside, 2.0)], settings={"seed": seed}
-    )
+    drawings = [Drawing(render), Drawing(look_inside, LOOK_INSIDE_S)]
+    live_trainer("dpg", build, config, drawings, settings={"seed": seed})
 
 # --------------------------------------------------------------------- the math
 st.subheader("The actor update, beside the code that computes it")

@@ -32,7 +32,13 @@ from ddpg_core.ui import (
 from ddpg_core.ui.checkpoints import checkpoint_panel
 from ddpg_core.ui.entry import require_app_navigation
 from ddpg_core.ui.experiment import experiments_section
-from ddpg_core.ui.instruments import agent_at, greedy_replay, one_update, replay_contents
+from ddpg_core.ui.instruments import (
+    LOOK_INSIDE_S,
+    agent_at,
+    greedy_replay,
+    one_update,
+    replay_contents,
+)
 from ddpg_core.ui.links import link_choice, settings_link
 
 require_app_navigation()
@@ -278,7 +284,7 @@ if config is not None:
         [
             Drawing(returns_and_replay, RETURNS_S),
             Drawing(diagnostics, DIAGNOSTICS_S),
-            Drawing(look_inside, DIAGNOSTICS_S),
+            Drawing(look_inside, LOOK_INSIDE_S),
         ],
         settings={"environment": ENVS[env_id], "preset": preset, "seed": seed},
     )

@@ -6,7 +6,7 @@ buffer, and the agent's timeline.
 function here takes the page's live-trainer key and the replica, so a page calls it from a
 ``Drawing``::
 
-    Drawing(partial(one_update, "ddpg"), DIAGNOSTICS_S)
+    Drawing(look_inside, LOOK_INSIDE_S)  # look_inside(trainer) calls one_update(...)
     agent, past = agent_at("ddpg", trainer)   # the slider "Show the agent at step ..."
 """
 
@@ -30,9 +30,9 @@ from ddpg_core.ui.live import live_run
 from ddpg_core.ui.memo import session_memo
 from ddpg_core.viz.instruments import transition_latex, update_equations, vector
 
-# While training, the buffer's scatter is drawn again at most this often: its points cost
-# the browser more than any other chart (BENCHMARKS.md, "Looking inside").
-BUFFER_REDRAW_S = 6.0
+# While training, the look-inside views redraw this often (a page's ``Drawing`` pace): the
+# buffer's scatter costs the browser about 85 ms a draw (BENCHMARKS.md, "Looking inside").
+LOOK_INSIDE_S = 6.0
 # Each equation of an update, and the line of the agent's code that computes it.
 UPDATE_CODE = {
     "actor-critic": {
@@ -207,9 +207,8 @@ def replay_contents(key: str, trainer: Trainer, env_id: str) -> None:
     run = live_run(key)
     token = (id(trainer), trainer.steps, trainer.updates)
     view = session_memo(
-        f"{key}.buffer", token, lambda: run.apply("Could not read the replay buffer", buffer_view),
-        min_interval_s=BUFFER_REDRAW_S if run.running else 0.0,
-    )  # fmt: skip
+        f"{key}.buffer", token, lambda: run.apply("Could not read the replay buffer", buffer_view)
+    )
     if view is None:
         st.caption("The buffer could not be read: see the message above.")
         return
