@@ -15,13 +15,14 @@ Any file in tests/browser/ can use them (mark its tests ``@pytest.mark.browser``
 The same helpers exist one by one: fixtures ``app_url`` (the server's address),
 ``browser`` (Chromium), ``page`` (a fresh tab, i.e. a fresh Streamlit session), ``goto``
 (``goto(page, "dqn")``) and ``shot`` (``shot(page, name)``), and functions to import with
-``from conftest import wait_idle, assert_no_exception, metric``. The server's output goes
+``from conftest import wait_idle, assert_no_exception, metric, step``. The server's output goes
 to test-artifacts/streamlit.log.
 """
 
 from __future__ import annotations
 
 import os
+import time
 from collections.abc import Callable, Iterator
 from pathlib import Path
 
@@ -70,6 +71,20 @@ def wait_idle(page, timeout_ms: int = 60_000) -> None:
     busy: poll a metric instead there."""
     page.wait_for_timeout(300)  # let a rerun that was just asked for begin
     page.wait_for_selector(RUNNING, state="detached", timeout=timeout_ms)
+
+
+def step(page, times: int = 1, timeout_s: float = 120) -> None:
+    """Press a live trainer's Step ``times`` times, each time waiting until the Env steps
+    metric has moved and the script has finished (a click during a rerun can be lost)."""
+    for _ in range(times):
+        before = metric(page, "Env steps")
+        page.get_by_role("button", name="Step", exact=True).click()
+        deadline = time.monotonic() + timeout_s
+        while metric(page, "Env steps") == before:
+            if time.monotonic() > deadline:
+                raise AssertionError(f"Step left Env steps at {before} for {timeout_s:.0f} s")
+            page.wait_for_timeout(200)
+        wait_idle(page, int(timeout_s * 1000))
 
 
 def assert_no_exception(page) -> None:

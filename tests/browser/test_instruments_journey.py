@@ -4,7 +4,7 @@ that y - Q = delta, then scrubs the timeline back and sees the actor's map chang
 import re
 
 import pytest
-from conftest import App
+from conftest import App, step
 from playwright.sync_api import Error as PlaywrightError
 from playwright.sync_api import TimeoutError as PlaywrightTimeoutError
 
@@ -13,9 +13,7 @@ NUMBER = r"-?\d+(?:\.\d+)?(?:e[-+]?\d+)?"
 
 
 def _step(app: App, times: int) -> None:
-    for _ in range(times):
-        app.page.get_by_role("button", name="Step", exact=True).click()
-        app.wait_idle()
+    step(app.page, times)
 
 
 def _td_numbers(app: App) -> tuple[float, float, float]:

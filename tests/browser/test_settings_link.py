@@ -3,7 +3,7 @@ new browser context puts every slider where the first one was, and Step then tra
 same run; a bad link shows one notice (screenshot: test-artifacts/link-bad-values.png)."""
 
 import pytest
-from conftest import ARTIFACTS, assert_no_exception, metric, open_page, wait_idle
+from conftest import ARTIFACTS, assert_no_exception, metric, open_page, step, wait_idle
 
 pytestmark = pytest.mark.browser
 
@@ -44,9 +44,7 @@ def _copied_link(page) -> str:
 
 
 def _step(page, times: int) -> dict[str, str]:
-    for _ in range(times):
-        page.get_by_role("button", name="Step", exact=True).click()
-        wait_idle(page, 120_000)
+    step(page, times)
     return {name: metric(page, name) for name in RUN_METRICS}
 
 
