@@ -101,6 +101,17 @@ def _outputs(modules: list[torch.nn.Module], keep: Callable[[torch.nn.Module, An
             handle.remove()
 
 
+class _Phase:
+    """Which of the agent's methods is running (set by ``_spied``'s ``before`` callbacks),
+    so a forward hook knows what a network's output is."""
+
+    def __init__(self) -> None:
+        self.now = ""
+
+    def enter(self, name: str) -> Callable[[], None]:
+        return lambda: setattr(self, "now", name)
+
+
 def _np(t: torch.Tensor) -> np.ndarray:
     return t.detach().numpy().copy()
 
@@ -119,18 +130,15 @@ def _trace_actor_critic(agent: DDPGAgent, batch: Batch):
     """DDPG (and DPG, the same agent): y from mu' and Q', the critic step, the actor step
     with dQ/da at (s, mu(s)), and the target networks before and after their update."""
     seen: dict[str, Any] = {}
-    phase = [""]
+    phase = _Phase()
 
     def keep(module: torch.nn.Module, out: torch.Tensor) -> None:
         role = "mu" if isinstance(module, Actor) else "q"
-        if phase[0] == "target":  # inside critic_target: mu'(s') and Q'(s', mu'(s'))
+        if phase.now == "target":  # inside critic_target: mu'(s') and Q'(s', mu'(s'))
             seen[f"{role}_next"] = out
-        elif phase[0] == "actor" and role == "mu":  # inside actor_loss: mu(s), whose grad
+        elif phase.now == "actor" and role == "mu":  # inside actor_loss: mu(s), whose grad
             out.retain_grad()  # is dL/dmu = -dQ/da / N
             seen["mu"] = out
-
-    def enter(name: str) -> Callable[[], None]:
-        return lambda: phase.__setitem__(0, name)
 
     def distance(key: str) -> Callable[..., None]:
         return lambda *_: seen.__setitem__(key, agent.target_distance())
@@ -144,9 +152,9 @@ def _trace_actor_critic(agent: DDPGAgent, batch: Batch):
     with contextlib.ExitStack() as stack:
         stack.enter_context(_outputs(nets, keep))
         for method, before, after in (
-            ("critic_target", enter("target"), store("y")),
-            ("critic_loss", enter("critic"), store("critic_loss", "q")),
-            ("actor_loss", enter("actor"), store("actor_loss")),
+            ("critic_target", phase.enter("target"), store("y")),
+            ("critic_loss", phase.enter("critic"), store("critic_loss", "q")),
+            ("actor_loss", phase.enter("actor"), store("actor_loss")),
             ("update_targets", distance("before"), distance("after")),
         ):
             stack.enter_context(_spied(agent, method, before, after))
@@ -181,14 +189,11 @@ def _trace_dqn(agent: DQNAgent, batch: Batch):
     """DQN: y from max_a' Q(s', a' | theta^-), the Huber loss, the greedy action before and
     after the step, and theta^- before and after a copy (if this update made one)."""
     seen: dict[str, Any] = {}
-    phase = [""]
+    phase = _Phase()
 
     def keep(_module: torch.nn.Module, out: torch.Tensor) -> None:
-        if phase[0] in ("target", "loss"):
-            seen.setdefault(f"q_all_{phase[0]}", out)
-
-    def enter(name: str) -> Callable[[], None]:
-        return lambda: phase.__setitem__(0, name)
+        if phase.now in ("target", "loss"):
+            seen.setdefault(f"q_all_{phase.now}", out)
 
     def copied(*_: Any) -> None:
         seen["before"], seen["copied"] = agent.target_distance(), True
@@ -196,8 +201,8 @@ def _trace_dqn(agent: DQNAgent, batch: Batch):
     with contextlib.ExitStack() as stack:
         stack.enter_context(_outputs([agent.q_net, agent.q_targ], keep))
         for method, before, after in (
-            ("td_target", enter("target"), lambda y: seen.update(y=y)),
-            ("td_loss", enter("loss"), lambda out: seen.update(loss=out[0], q=out[1])),
+            ("td_target", phase.enter("target"), lambda y: seen.update(y=y)),
+            ("td_loss", phase.enter("loss"), lambda out: seen.update(loss=out[0], q=out[1])),
             ("copy_target", copied, None),
         ):
             stack.enter_context(_spied(agent, method, before, after))
