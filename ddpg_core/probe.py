@@ -47,15 +47,16 @@ class ActorCriticMaps:
     thetadot: np.ndarray
     mu: np.ndarray
     q: np.ndarray
+    subject: str = ""  # whose angle (``AngleGrid.subject``): "" for a pendulum, or "pole"
 
 
 def actor_critic_maps(agent: Agent, env_id: str, n: int = 41) -> ActorCriticMaps:
     """Evaluate mu(s) and Q(s, mu(s)) on an n x n grid over (angle, angular velocity)."""
     theta, thetadot, obs = _grid(env_id, n)
     actions = agent.act_batch(obs)
-    q = agent.q_values(obs, actions)
+    q = np.asarray(agent.q_values(obs, actions)).reshape(n, n)
     return ActorCriticMaps(
-        theta, thetadot, actions[:, 0].reshape(n, n), np.asarray(q).reshape(n, n)
+        theta, thetadot, actions[:, 0].reshape(n, n), q, ANGLE_GRIDS[env_id].subject
     )
 
 

@@ -49,6 +49,8 @@ ENVS = {
     SWINGUP_ID: "Cart-pole swing-up (pymunk)",
     "InvertedPendulum-v5": "Inverted pendulum (MuJoCo)",
 }
+CART_POLES = (BALANCE_ID, SWINGUP_ID)
+PRESETS = ("fast", "cart", "paper")
 LRS = (1e-5, 3e-5, 1e-4, 3e-4, 1e-3, 3e-3, 1e-2)
 TAU = Knob("tau", options=(1e-4, 5e-4, 1e-3, 5e-3, 0.01, 0.03, 0.05, 0.1, 0.5, 1.0))
 COPY_EVERY = Knob("target_copy_every", options=(10, 100, 500, 1_000, 2_000, 5_000))
@@ -120,19 +122,38 @@ with st.expander("Each line beside the code that implements it"):
 st.caption(
     "Symbols: $\\theta^\\mu$ and $\\theta^Q$ are the networks' weights and "
     "$\\theta^{\\mu'}, \\theta^{Q'}$ their targets' (θ′ for both); θ alone, on the maps "
-    "below, is the pendulum's angle; θ_OU is the noise's mean-reversion rate. $d_i$ is 1 "
-    "when transition i ended the episode by termination (not by the time limit)."
+    "below, is the pendulum's (on a cart-pole, the pole's) angle; θ_OU is the noise's "
+    "mean-reversion rate. $d_i$ is 1 when transition i ended the episode by termination "
+    "(not by the time limit)."
 )
 
+
 # ------------------------------------------------------------------------- knobs
+def suggested_preset(env_id: str) -> str:
+    """The preset tuned for ``env_id``: cart for the cart-poles, fast for the rest."""
+    return "cart" if env_id in CART_POLES else "fast"
+
+
+def preset_for_env() -> None:
+    """When the learner picks another environment, pick its preset too (the paper's stays)."""
+    if st.session_state.get("ddpg.preset") != "paper":
+        st.session_state["ddpg.preset"] = suggested_preset(st.session_state["ddpg.env"])
+
+
 with st.sidebar:
     st.header("DDPG settings")
     link_choice("env", "ddpg.env", list(ENVS))
-    env_id = st.selectbox("Environment", list(ENVS), format_func=ENVS.get, key="ddpg.env")
-    link_choice("preset", "ddpg.preset", ["fast", "paper"])
+    env_id = st.selectbox(
+        "Environment", list(ENVS), format_func=ENVS.get, key="ddpg.env", on_change=preset_for_env
+    )
+    link_choice("preset", "ddpg.preset", PRESETS, suggested_preset(env_id))
     preset = st.radio(
-        "Preset", ["fast", "paper"], horizontal=True, key="ddpg.preset",
+        "Preset", PRESETS, PRESETS.index(suggested_preset(env_id)), horizontal=True,
+        key="ddpg.preset",
         help="fast: small networks tuned to solve Pendulum in a few seconds on a CPU. "
+        "cart: the same networks with γ = 0.99, τ = 0.005, both learning rates 10⁻³, noise "
+        "σ = 0.3 and 1,000 random steps first: the cart-poles' preset, picked when you "
+        "choose one. "
         "paper: the paper's 400-300 networks, τ = 0.001, OU noise, L2 on the critic (slow here).",
     )  # fmt: skip
     base = get_algo("ddpg").config(preset)
@@ -176,14 +197,10 @@ def returns_and_replay(trainer: Trainer) -> None:
     with left:
         live_chart("ddpg.returns", (run, len(history.episodes), len(history.evals)),
                    lambda: viz.returns_chart(history, solve_threshold(env_id)))  # fmt: skip
-    solved_line = (
-        "The dashed line is what counts as solved."
-        if solve_threshold(env_id) is not None
-        else "This task has no solve threshold, so there is no dashed line."
-    )
     left.caption(
         "Grey: each training episode, noise included. Red: the greedy actor (no noise) on 10 "
-        f"fixed starts, every 500 steps. {solved_line}"
+        f"fixed starts, every 500 steps. The dashed line is what counts as solved: a mean "
+        f"return of {solve_threshold(env_id):,.0f}."
     )
     with right:
         replay(trainer)
@@ -252,10 +269,13 @@ def heatmaps(trainer: Trainer) -> None:
         col.plotly_chart(figure, key=f"ddpg.{name}_map")
     with columns[2]:
         greedy_replay("ddpg", env_id, past, trainer)
-    note = ANGLE_GRIDS[env_id].note
+    grid = ANGLE_GRIDS[env_id]
+    whose = "the pole's " if grid.subject else ""
+    plane = f"{whose}angle θ and angular velocity θ̇"
     when = f"as they were at step {past.step:,}" if past else "as they are now"
     st.caption(
-        f"Both networks {when}, evaluated on a grid of states" + (f" ({note})" if note else "")
+        f"Both networks {when}, evaluated on a grid over {plane}"
+        + (f", with the {grid.note}" if grid.note else "")
         + ". Watch the actor's map organise into bands as it learns where to push."
     )  # fmt: skip
 
@@ -336,7 +356,9 @@ equation_beside_code(
     "noise is correlated in time, which suits inertial systems like a pendulum; here Δt = 1 "
     "env step, so it wanders with a spread of σ/√(2θ_OU − θ_OU²), about 0.38 for the "
     "paper's θ_OU = 0.15, σ = 0.2. The fast preset uses Gaussian noise instead, "
-    "$\\mathcal{N}_t = \\sigma\\varepsilon_t$, drawn afresh every step (σ = 0.1).",
+    "$\\mathcal{N}_t = \\sigma\\varepsilon_t$, drawn afresh every step (σ = 0.1; the cart "
+    "preset's σ = 0.3: a cart-pole's policy must learn to bring the cart back, and wider "
+    "noise shows it more states away from where it holds the pole).",
 )  # fmt: skip
 
 st.subheader("What else the paper used")

@@ -7,7 +7,6 @@ from ddpg_core.batched import BatchedLearner
 from ddpg_core.compare import NAMED, ComparisonSpec, variant
 from ddpg_core.config import ConfigError
 from ddpg_core.envs import BALANCE_ID, SWINGUP_ID
-from ddpg_core.evaluation import solve_threshold
 from ddpg_core.ui import equation_beside_code
 from ddpg_core.ui.compare import live_comparison
 from ddpg_core.ui.entry import require_app_navigation
@@ -51,11 +50,6 @@ st.markdown(
 st.subheader("Choose what to compare")
 link_choice("env", "compare.env", list(ENVS))
 env_id = st.selectbox("Environment", list(ENVS), format_func=ENVS.get, key="compare.env")
-if solve_threshold(env_id) is None:
-    st.caption(
-        "This task has no solve line (no return counts as solved), so compare the variants' "
-        "returns: the table and the sentences say nothing about solving."
-    )
 link_options("variants", "compare.variants", list(NAMED), DEFAULT_VARIANTS, most=5)
 chosen = st.multiselect(
     "Variants (2 to 5)", list(NAMED), default=DEFAULT_VARIANTS,

@@ -4,6 +4,7 @@ Fragments with run_every do not tick under AppTest, so most tests train with Ste
 Train's worker process is tested by syncing with it.
 """
 
+import json
 import os
 import re
 import signal
@@ -183,6 +184,25 @@ def test_every_environment_trains_a_step_and_draws(ddpg):
         assert _steps(ddpg) == 200, env_id
         replay_shown = ddpg.image or "will play here" in ddpg.info[0].value  # 500-step episodes
         assert replay_shown and len(ddpg.get("plotly_chart")) == 8, env_id  # 6 + the buffer
+
+
+def test_a_cart_pole_brings_the_cart_preset_its_solve_line_and_maps_of_the_pole(ddpg):
+    ddpg.selectbox(key="ddpg.env").set_value("ddpg_core/CartPoleBalance-v0").run()
+    assert ddpg.radio(key="ddpg.preset").value == "cart"
+    ddpg.button(key="ddpg.step").click().run()
+    assert not ddpg.exception and _steps(ddpg) == 200
+    assert any("a mean return of 475" in c.value for c in ddpg.caption)
+    figures = [json.loads(c.proto.spec)["layout"] for c in ddpg.get("plotly_chart")]
+    actor = next(f for f in figures if f["title"]["text"].startswith("Actor μ(s)"))
+    assert actor["xaxis"]["title"]["text"].startswith("pole angle θ")
+    assert actor["yaxis"]["title"]["text"].startswith("pole angular velocity θ̇")
+    assert any("the pole's angle θ and angular velocity θ̇" in c.value for c in ddpg.caption)
+    ddpg.selectbox(key="ddpg.env").set_value("Pendulum-v1").run()
+    assert ddpg.radio(key="ddpg.preset").value == "fast"  # each task its own preset
+    ddpg.radio(key="ddpg.preset").set_value("paper").run()
+    ddpg.selectbox(key="ddpg.env").set_value("ddpg_core/CartPoleSwingUp-v0").run()
+    assert ddpg.radio(key="ddpg.preset").value == "paper"  # the paper's is kept
+    assert any("a mean return of 400" in c.value for c in ddpg.caption)
 
 
 def test_algorithm_1_shows_whole_functions_from_the_running_code(ddpg):

@@ -96,7 +96,7 @@ def test_without_a_solve_line_the_sentences_and_table_speak_of_returns_only():
     evals = [{"step": 500, "return_mean": 120.0}]
     runs = [{"seed": 0, "evals": evals, "solved_step": None, "diverged_at": None}]
     v = {"name": "ddpg", "about": "", "runs": runs, "solved": 0, "median_solved_step": None}
-    result = {"env": "ddpg_core/CartPoleSwingUp-v0", "steps": 500, "seeds": 1, "variants": [v]}
+    result = {"env": "Walker2d-v5", "steps": 500, "seeds": 1, "variants": [v]}  # no threshold
     assert sentence(v, v, result) == (
         "**ddpg**: its last evaluation's greedy return averages 120 over the seeds."
     )

@@ -60,6 +60,7 @@ def test_registration():
     balance, swingup = gym.spec(BALANCE_ID), gym.spec(SWINGUP_ID)
     assert balance.max_episode_steps == swingup.max_episode_steps == 500
     assert balance.reward_threshold == 475
+    assert swingup.reward_threshold == 400  # 80 % of the most a swing-up can earn
     assert gym.make(SWINGUP_ID).unwrapped.task == "swingup"
     importlib.reload(ddpg_core.envs)  # registering again must not fail
 
@@ -92,7 +93,8 @@ def test_one_step_matches_cart_pole_equations(theta, action):
 def test_pole_falls_the_way_it_leans():
     env = CartPoleEnv("balance")
     env.state = (0.0, 0.0, 0.05, 0.0)  # leaning a little towards +x
-    for _ in range(25):  # 0.5 s: growth by cosh(0.5 s * 4 / s), 4 / s the unstable mode's rate
+    for _ in range(round(0.5 / env.dt)):  # 0.5 s: growth by cosh(0.5 s * 4 / s), 4 / s the
+        # unstable mode's rate
         env.step(np.zeros(1, dtype=np.float32))
     assert env.state[2] > 0.1 and env.state[3] > 0
 
@@ -104,10 +106,43 @@ def test_state_roundtrip_and_observation_layout():
 
     obs, _ = env.reset(seed=3)
     x, x_dot, theta, theta_dot = env.state
-    expected = [x, x_dot, math.cos(theta), math.sin(theta), theta_dot]
+    expected = [x / 2.4, x_dot / 2, math.cos(theta), math.sin(theta), theta_dot / 3]
     assert obs.dtype == np.float32
     np.testing.assert_allclose(obs, expected, rtol=1e-6)
     assert abs(abs(theta) - math.pi) < 0.05  # swing-up starts hanging down
+
+
+def test_observe_scales_each_quantity_and_takes_arrays_of_states():
+    assert CartPoleEnv.obs_scales == (CartPoleEnv.x_threshold, 2.0, 3.0)
+    one = CartPoleEnv.observe(1.2, -1.0, math.pi / 2, 6.0)
+    np.testing.assert_allclose(one, [0.5, -0.5, 0.0, 1.0, 2.0], atol=1e-7)
+    rows = CartPoleEnv.observe(0.0, 0.0, np.array([0.0, math.pi]), np.array([3.0, -3.0]))
+    assert rows.shape == (2, 5) and rows.dtype == np.float32
+    np.testing.assert_allclose(rows, [[0, 0, 1, 0, 1], [0, 0, -1, 0, -1]], atol=1e-7)
+
+
+def test_control_step_is_held_for_dt_over_its_substeps():
+    env = CartPoleEnv("swingup")
+    assert env.dt == pytest.approx(0.04) and env.dt / env.substeps == pytest.approx(0.005)
+    env.state = (0.0, 1.0, math.pi, 0.0)  # coasting, pole hanging straight down: no forces
+    env.step(np.zeros(1, dtype=np.float32))
+    assert env.state[0] == pytest.approx(env.dt, rel=1e-3)
+
+
+def test_balance_starts_anywhere_in_the_middle_of_the_track_swingup_at_rest():
+    balance, swingup = cartpole(BALANCE_ID), cartpole(SWINGUP_ID)
+    starts = []
+    for seed in range(200):
+        balance.reset(seed=seed)
+        starts.append(balance.state)
+    low, high = np.min(starts, axis=0), np.max(starts, axis=0)
+    spread = np.array([1.0, 0.5, 0.05, 0.05])  # x, x_dot, theta, theta_dot
+    assert np.all(high <= spread) and np.all(low >= -spread)
+    assert np.all(high > 0.9 * spread) and np.all(low < -0.9 * spread)  # all of it is used
+    swingup.reset(seed=0)
+    x, x_dot, theta, theta_dot = swingup.state
+    assert max(abs(x), abs(x_dot), abs(theta_dot)) <= 0.05  # hanging down, at rest
+    assert abs(abs(theta) - math.pi) <= 0.05
 
 
 def rollout(env: gym.Env, seed: int, actions: np.ndarray) -> np.ndarray:
@@ -134,22 +169,38 @@ def test_same_seed_same_trajectory(env_id):
 # ---- cart-pole: the two tasks ------------------------------------------------------------
 
 
-def test_balance_terminates_when_the_pole_falls():
+def test_balance_terminates_when_the_pole_falls_and_pays_nothing_for_it():
     env = gym.make(BALANCE_ID)
     env.reset(seed=0)
-    steps, terminated = 0, False
+    cart, steps, terminated = env.unwrapped, 0, False
     while not terminated and steps < 500:
         _, reward, terminated, truncated, _ = env.step(np.zeros(1, dtype=np.float32))
         steps += 1
-        assert reward == 1.0 and not truncated
-    assert terminated and steps < 200
-    assert abs(env.unwrapped.state[2]) > env.unwrapped.theta_threshold
+        x, _, theta, _ = cart.state
+        assert reward == (0.0 if terminated else cart.balance_reward(x, theta))
+        assert not truncated
+    assert terminated and steps < 100
+    assert abs(cart.state[2]) > cart.theta_threshold
+
+
+def test_balance_reward_formula():
+    env = cartpole(BALANCE_ID)
+    r, x_max, theta_max = env.balance_reward, env.x_threshold, env.theta_threshold
+    assert r(0.0, 0.0) == 1.0  # upright in the centre
+    assert r(x_max, 0.0) == r(-x_max, 0.0) == r(0.0, theta_max) == 0.5  # at either limit
+    assert r(x_max, theta_max) == 0.0  # at both
+    assert r(1.2, -0.1) == pytest.approx(1 - (1.2 / 2.4) ** 2 / 2 - (0.1 / theta_max) ** 2 / 2)
+
+    env.reset(seed=0)
+    _, reward, terminated, _, _ = env.step(np.array([0.3], dtype=np.float32))
+    x, _, theta, _ = env.state
+    assert not terminated and reward == pytest.approx(r(x, theta))
 
 
 def test_balance_terminates_when_the_cart_leaves_the_track():
     env = cartpole(BALANCE_ID)
     env.reset(seed=0)
-    env.state = (2.3, 3.0, 0.0, 0.0)  # coasting off the end, pole upright
+    env.state = (2.3, 1.5, 0.0, 0.0)  # coasting off the end at 0.06 m a step, pole upright
     terminations = [env.step(np.zeros(1, dtype=np.float32))[2] for _ in range(3)]
     assert terminations == [False, True, True]
     x, _, theta, _ = env.state
@@ -338,7 +389,8 @@ def test_angle_observation_on_the_cart_pole():
     env = AngleObservation(gym.make(SWINGUP_ID), cos_index=2)
     obs, _ = env.reset(seed=0)
     assert obs.shape == (4,) and obs in env.observation_space
-    np.testing.assert_allclose(obs, env.unwrapped.state, atol=1e-6)
+    x, x_dot, theta, theta_dot = env.unwrapped.state  # as observed: x, x_dot, theta_dot scaled
+    np.testing.assert_allclose(obs, [x / 2.4, x_dot / 2, theta, theta_dot / 3], atol=1e-6)
 
 
 # ---- make_env ----------------------------------------------------------------------------

@@ -12,16 +12,20 @@ import pytest
 from ddpg_core.agents import get_algo
 from ddpg_core.compare import Comparison, ComparisonSpec
 from ddpg_core.envs import BALANCE_ID
+from ddpg_core.evaluation import solve_threshold
 from ddpg_core.nets import set_torch_threads
 from ddpg_core.trainer import Trainer
 
 pytestmark = pytest.mark.slow
 
 
-def steps_to_reach(algo, env_id, threshold, max_steps, seed=0, eval_every=500, **changes):
+def steps_to_reach(
+    algo, env_id, threshold, max_steps, seed=0, eval_every=500, preset=None, **changes
+):
     """Env steps until the 10-episode greedy evaluation first reaches ``threshold``, or None."""
     set_torch_threads(1)
-    trainer = Trainer(algo, get_algo(algo).config(**changes), env_id, seed, eval_every=eval_every)
+    config = get_algo(algo).config(preset, **changes)
+    trainer = Trainer(algo, config, env_id, seed, eval_every=eval_every)
     while trainer.steps < max_steps and not trainer.diverged:
         trainer.run(steps=eval_every)
         if trainer.history.evals[-1]["return_mean"] >= threshold:
@@ -34,12 +38,12 @@ def test_ddpg_fast_preset_solves_pendulum_within_5000_steps_median_of_5_seeds():
     assert statistics.median(s or float("inf") for s in steps) <= 5_000, steps
 
 
-def test_ddpg_balances_the_pymunk_cart_pole():
-    # A longer horizon and slower targets than the Pendulum preset: with +1 per step alive,
-    # the cart's drift toward the track ends only shows far ahead. Balancing is reached,
-    # and often lost again later (BENCHMARKS.md); this asserts that it is reached.
-    steps = steps_to_reach("ddpg", BALANCE_ID, 475, 20_000, eval_every=1_000, gamma=0.99,
-                           tau=0.005, critic_lr=1e-3, learning_starts=1_000)  # fmt: skip
+@pytest.mark.parametrize("seed", [0, 1])
+def test_ddpg_cart_preset_balances_the_pymunk_cart_pole_within_10000_steps(seed):
+    """The DDPG page's cart preset on the balance task (bench/learning.py
+    ddpg-cart-balance has all five seeds, and whether they then hold)."""
+    threshold = solve_threshold(BALANCE_ID)
+    steps = steps_to_reach("ddpg", BALANCE_ID, threshold, 10_000, seed, preset="cart")
     assert steps is not None
 
 

@@ -6,7 +6,7 @@ import torch
 
 from ddpg_core import probe
 from ddpg_core.agents import get_algo
-from ddpg_core.envs import BALANCE_ID, SWINGUP_ID, make_env
+from ddpg_core.envs import BALANCE_ID, SWINGUP_ID, CartPoleEnv, make_env
 from ddpg_core.envs.views import ANGLE_GRIDS
 from ddpg_core.trainer import Trainer
 
@@ -14,10 +14,12 @@ ENV_IDS = ("Pendulum-v1", BALANCE_ID, SWINGUP_ID, "InvertedPendulum-v5")
 
 
 class AngleAgent:
-    """mu(s) = the angle read back from the observation; Q = minus the speed."""
+    """mu(s) = the angle read back from the observation; Q = minus the speed (in rad/s: the
+    cart-poles observe it divided by CartPoleEnv.obs_scales[-1])."""
 
     def __init__(self, env_id):
         self.env_id = env_id
+        self.speed_scale = CartPoleEnv.obs_scales[-1] if env_id in (BALANCE_ID, SWINGUP_ID) else 1
 
     def act_batch(self, obs):
         if self.env_id == "InvertedPendulum-v5":
@@ -26,7 +28,7 @@ class AngleAgent:
         return np.arctan2(sin, cos)[:, None]
 
     def q_values(self, obs, actions):
-        return -obs[:, -1]
+        return -obs[:, -1] * self.speed_scale
 
 
 @pytest.mark.parametrize("env_id", ENV_IDS)
@@ -36,6 +38,7 @@ def test_actor_critic_maps_build_observations_over_angle_and_speed(env_id):
     assert np.allclose(maps.mu[2], maps.theta)  # each row: every angle, at one speed
     assert np.allclose(maps.q[:, 0], -maps.thetadot)  # each column: every speed, at one angle
     assert maps.theta[-1] == ANGLE_GRIDS[env_id].theta_max
+    assert maps.subject == ("" if env_id == "Pendulum-v1" else "pole")
 
 
 def test_q_table_maps_put_each_row_at_its_cell():

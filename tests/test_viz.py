@@ -193,6 +193,10 @@ def test_actor_critic_map_figures_draw_both_networks_over_the_angle_grid():
     for fig in (actor, critic):
         assert fig.layout.xaxis.title.text == AXES["theta"]
         assert fig.layout.yaxis.title.text == AXES["thetadot"]
+    pole = viz.actor_critic_map_figures(ActorCriticMaps(theta, thetadot, mu, q, "pole"))
+    for fig in pole:  # a cart-pole's maps say whose angle they are
+        assert fig.layout.xaxis.title.text == "pole angle θ (rad, 0 = upright)"
+        assert fig.layout.yaxis.title.text == "pole angular velocity θ̇ (rad/s)"
 
 
 def test_value_map_figures_grey_out_unvisited_cells_and_mark_the_state():

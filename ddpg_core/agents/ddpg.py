@@ -115,6 +115,12 @@ class DDPGConfig:
 PRESETS: dict[str, dict] = {
     # Small networks tuned so Pendulum-v1 is solved in seconds on a laptop CPU.
     "fast": {},
+    # The fast networks for the cart-poles (bench/learning.py ddpg-cart-balance, -swingup):
+    # a longer horizon (gamma 0.99: 4 s of 0.04-s steps), slower, steadier learning than
+    # Pendulum's, wider exploration, and 1,000 random steps first.
+    "cart": dict(
+        gamma=0.99, tau=0.005, critic_lr=1e-3, actor_lr=1e-3, sigma=0.3, learning_starts=1_000
+    ),
     # The paper's low-dimensional setting (supplementary section 7).
     "paper": dict(
         hidden_sizes=(400, 300),

@@ -48,9 +48,11 @@ SWINGUP_ID = "ddpg_core/CartPoleSwingUp-v0"
 
 def _register() -> None:
     """Register the cart-poles with gymnasium, unless already there (a re-import, a reload)."""
+    # balance: 95 % of the 500 an episode can earn (CartPole-v1's 475 of 500); swing-up:
+    # 80 %, as the pole must first be swung up, which takes part of every episode
     for env_id, task, reward_threshold in (
         (BALANCE_ID, "balance", 475.0),
-        (SWINGUP_ID, "swingup", None),
+        (SWINGUP_ID, "swingup", 400.0),
     ):
         if env_id not in gym.registry:
             gym.register(
@@ -78,14 +80,21 @@ class AngleView:
     high: tuple[float, ...] | None = None
 
 
-_BALANCE_HIGH = (CartPoleEnv.x_threshold, 2.0, CartPoleEnv.theta_threshold, 3.0)
-_SWINGUP_HIGH = (CartPoleEnv.x_threshold, 5.0, math.pi, 10.0)
+def _scaled_high(x: float, x_dot: float, theta: float, theta_dot: float) -> tuple[float, ...]:
+    """Bounds in metres, m/s, rad and rad/s, in the units the cart-pole observes them."""
+    sx, sv, sw = CartPoleEnv.obs_scales
+    return (x / sx, x_dot / sv, theta, theta_dot / sw)
+
+
+_BALANCE_HIGH = _scaled_high(CartPoleEnv.x_threshold, 2.0, CartPoleEnv.theta_threshold, 3.0)
+_SWINGUP_HIGH = _scaled_high(CartPoleEnv.x_threshold, 5.0, math.pi, 10.0)
 
 ANGLE_VIEWS: dict[str, AngleView] = {
     # [theta, theta_dot] over Pendulum's own bounds: [-pi, pi) x [-8, 8]
     "Pendulum-v1": AngleView(0),
-    # [x, x_dot, theta, theta_dot]: the track, speeds seen under random actions, and for
-    # balance only the angles before termination (12 degrees)
+    # [x, x_dot, theta, theta_dot] (x, x_dot and theta_dot scaled as CartPoleEnv.observe
+    # does): the track, speeds seen under random actions, and for balance only the angles
+    # before termination (12 degrees)
     BALANCE_ID: AngleView(2, tuple(-h for h in _BALANCE_HIGH), _BALANCE_HIGH),
     SWINGUP_ID: AngleView(2, tuple(-h for h in _SWINGUP_HIGH), _SWINGUP_HIGH),
 }

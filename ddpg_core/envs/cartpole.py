@@ -45,22 +45,28 @@ class CartPoleEnv(gym.Env):
 
     ## Observation Space
 
-    A `float32` `ndarray` of shape `(5,)`:
+    A `float32` `ndarray` of shape `(5,)`, each quantity divided by a typical size so that
+    all five are of order 1 (`observe`; a network's inputs then need no normalisation):
 
-    | Num | Observation                       | Min     | Max    |
-    |-----|-----------------------------------|---------|--------|
-    | 0   | cart position x (m)               | -4.8    | 4.8    |
-    | 1   | cart velocity x_dot (m/s)         | -Inf    | Inf    |
-    | 2   | cos(theta)                        | -1.0    | 1.0    |
-    | 3   | sin(theta)                        | -1.0    | 1.0    |
-    | 4   | pole angular velocity (rad/s)     | -Inf    | Inf    |
+    | Num | Observation                                | Min  | Max |
+    |-----|--------------------------------------------|------|-----|
+    | 0   | cart position x / 2.4 m                    | -R   | R   |
+    | 1   | cart velocity x_dot / 2 m/s                | -Inf | Inf |
+    | 2   | cos(theta)                                 | -1.0 | 1.0 |
+    | 3   | sin(theta)                                 | -1.0 | 1.0 |
+    | 4   | pole angular velocity theta_dot / 3 rad/s  | -Inf | Inf |
 
-    The angle is given as (cos, sin) so the observation is continuous as the pole turns over.
-    `state` gives the raw `(x, x_dot, theta, theta_dot)` with theta in [-pi, pi).
+    R is the rails' half-length over 2.4 m: 2 for balance, 1 for swing-up. The angle is given
+    as (cos, sin) so the observation is continuous as the pole turns over. `state` gives the
+    physical `(x, x_dot, theta, theta_dot)` with theta in [-pi, pi).
 
     ## Rewards
 
-    - balance: +1 for every step, including the one that terminates.
+    - balance: `r = 1 - (x / x_threshold)^2 / 2 - (theta / theta_threshold)^2 / 2` on every
+      step that does not terminate, 0 on the one that does: 1 upright in the centre, 1/2 at
+      either limit (0 at both), and nothing for failing. Like CartPole-v1's +1 per step it
+      pays for staying up, and its slopes say where "up" is best: centred, pole vertical.
+      An episode's return is at most 500.
     - swingup: `r = (1 + cos(theta)) / 2 * (1 - (x / x_threshold)^2 / 2) - 0.01 * a^2`,
       where `a` is the clipped action: "how upright" (0 hanging, 1 upright) times "how
       centred" (1 at the centre, 1/2 at a track end) minus a small cost on effort.
@@ -68,8 +74,14 @@ class CartPoleEnv(gym.Env):
 
     ## Starting State
 
-    `(x, x_dot, theta, theta_dot)` are drawn uniformly from [-0.05, 0.05] each; for swingup
-    pi is added to theta (hanging down).
+    - balance: the cart anywhere in the middle of the track, moving, the pole nearly
+      upright: x ~ U(-1, 1) m, x_dot ~ U(-0.5, 0.5) m/s, theta and theta_dot ~ U(-0.05, 0.05).
+      (CartPole-v1 starts every episode within 5 cm of the centre, at rest: a learner then
+      never sees the cart off centre until its policy has already drifted there, and
+      learns to bring it back only slowly. Starting anywhere in the middle shows it from the
+      first episode; a good policy centres the cart and holds it.)
+    - swingup: `(x, x_dot, theta, theta_dot)` ~ U(-0.05, 0.05) each, plus pi on theta
+      (hanging down).
 
     ## Episode End
 
@@ -78,8 +90,15 @@ class CartPoleEnv(gym.Env):
       it reaches the end.
     - Termination (swingup): never. The track ends at `+-x_threshold`: the cart stops there,
       as a real cart would on its end stops (the groove joint's limits; physics, not a rule).
-    - Truncation: 500 steps (10 s), by the `TimeLimit` that `gymnasium.make` adds from the
+    - Truncation: 500 steps (20 s), by the `TimeLimit` that `gymnasium.make` adds from the
       registration.
+
+    ## Time step
+
+    The force is held for 0.04 s per step (25 Hz control, as MuJoCo's InvertedPendulum),
+    over 8 pymunk steps of 5 ms. CartPole-v1 acts every 0.02 s; at 0.04 s a discount of
+    0.99 looks 4 s ahead instead of 2 s, long enough to see a drifting cart reach the end
+    of the track.
 
     ## Arguments
 
@@ -92,7 +111,7 @@ class CartPoleEnv(gym.Env):
     - `render_mode`: `None` or `"rgb_array"` (a 300 x 400 RGB frame drawn with Pillow).
     """
 
-    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 50}
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 25}
 
     gravity = 9.81  # m/s^2
     cart_mass = 1.0  # kg
@@ -100,8 +119,9 @@ class CartPoleEnv(gym.Env):
     pole_length = 1.0  # m, pivot to tip
     x_threshold = 2.4  # m: balance terminates past it; the swing-up track ends there
     theta_threshold = math.radians(12)  # balance terminates past it
-    dt = 0.02  # s per step (50 Hz control)
-    substeps = 4  # pymunk steps per control step
+    dt = 0.04  # s per step (25 Hz control)
+    substeps = 8  # pymunk steps per control step (5 ms each)
+    obs_scales = (x_threshold, 2.0, 3.0)  # x, x_dot, theta_dot are observed over these
     action_cost = 0.01  # swingup reward: cost per unit of squared action
 
     screen_width, screen_height = 400, 300
@@ -120,7 +140,8 @@ class CartPoleEnv(gym.Env):
         self.track_half_length = self.x_threshold * (1.0 if task == "swingup" else 2.0)
 
         self.action_space = spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32)
-        high = np.array([2 * self.x_threshold, np.inf, 1.0, 1.0, np.inf], dtype=np.float32)
+        reach = self.track_half_length / self.obs_scales[0]
+        high = np.array([reach, np.inf, 1.0, 1.0, np.inf], dtype=np.float32)
         self.observation_space = spaces.Box(-high, high, dtype=np.float32)
 
         self.state = (0.0, 0.0, 0.0 if task == "balance" else math.pi, 0.0)
@@ -174,11 +195,15 @@ class CartPoleEnv(gym.Env):
         x, x_dot, theta, theta_dot = self.state
         if self.task == "balance":
             terminated = abs(theta) > self.theta_threshold or abs(x) > self.x_threshold
-            reward = 1.0
+            reward = 0.0 if terminated else self.balance_reward(x, theta)
         else:
             terminated = False
             reward = self.swingup_reward(x, theta, a)
-        return self._observation(x, x_dot, theta, theta_dot), reward, terminated, False, {}
+        return self.observe(x, x_dot, theta, theta_dot), reward, terminated, False, {}
+
+    def balance_reward(self, x: float, theta: float) -> float:
+        """1 upright in the centre, less the further off either is; 1/2 at either limit."""
+        return 1.0 - (x / self.x_threshold) ** 2 / 2 - (theta / self.theta_threshold) ** 2 / 2
 
     def swingup_reward(self, x: float, theta: float, a: float) -> float:
         """Upright (0..1) times centred (1/2..1) minus an action cost; in [-0.01, 1]."""
@@ -190,15 +215,25 @@ class CartPoleEnv(gym.Env):
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
         super().reset(seed=seed)
-        x, x_dot, theta, theta_dot = self.np_random.uniform(-0.05, 0.05, size=4)
+        x, x_dot, theta, theta_dot = self.np_random.uniform(-1.0, 1.0, size=4) * self.start_spread
         if self.task == "swingup":
             theta += math.pi
         self.state = (x, x_dot, theta, theta_dot)
-        return self._observation(*self.state), {}
+        return self.observe(*self.state), {}
 
-    @staticmethod
-    def _observation(x: float, x_dot: float, theta: float, theta_dot: float) -> np.ndarray:
-        return np.array((x, x_dot, math.cos(theta), math.sin(theta), theta_dot), dtype=np.float32)
+    @property
+    def start_spread(self) -> np.ndarray:
+        """Half-widths of the uniform start of (x, x_dot, theta, theta_dot)."""
+        if self.task == "balance":
+            return np.array([1.0, 0.5, 0.05, 0.05])
+        return np.full(4, 0.05)
+
+    @classmethod
+    def observe(cls, x, x_dot, theta, theta_dot) -> np.ndarray:
+        """The observation of a state (numbers, or arrays of states: one row each)."""
+        sx, sv, sw = cls.obs_scales
+        columns = (x / sx, x_dot / sv, np.cos(theta), np.sin(theta), theta_dot / sw)
+        return np.stack(np.broadcast_arrays(*columns), axis=-1).astype(np.float32)
 
     # ---- drawing -------------------------------------------------------------------------
 

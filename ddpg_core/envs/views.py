@@ -2,9 +2,8 @@
 
 The lessons draw networks over angle x angular velocity with the rest of the state held at
 rest (``ddpg_core.probe`` evaluates them there). ``ANGLE_GRIDS`` says, per environment, how
-far that plane reaches and how a (theta, thetadot) pair becomes an observation. For the
-environments with a discrete angle view (``ANGLE_VIEWS``) both come from that view: the
-(cos, sin) pair where the view reads it, and for the cart-poles the view's bounds.
+far that plane reaches (in rad and rad/s), how a (theta, thetadot) pair becomes an
+observation, and whose angle it is (a cart-pole's pole, with its cart at rest in the centre).
 """
 
 from __future__ import annotations
@@ -15,7 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ddpg_core.envs import ANGLE_VIEWS, BALANCE_ID, SWINGUP_ID
+from ddpg_core.envs import BALANCE_ID, SWINGUP_ID
+from ddpg_core.envs.cartpole import CartPoleEnv
 
 CART_AT_REST = "cart at rest in the centre"
 
@@ -28,16 +28,15 @@ class AngleGrid:
     theta_max: float
     thetadot_max: float
     note: str = ""  # what "at rest" means here, for a caption
+    subject: str = ""  # whose angle, for the axis titles: "" (the pendulum's) or "pole"
 
 
-def _cos_sin_obs(prefix: int) -> Callable[[np.ndarray, np.ndarray], np.ndarray]:
-    """Observations [0] * prefix + [cos theta, sin theta, thetadot]."""
+def _pendulum_obs(theta: np.ndarray, thetadot: np.ndarray) -> np.ndarray:
+    return np.stack([np.cos(theta), np.sin(theta), thetadot], axis=-1)
 
-    def make(theta: np.ndarray, thetadot: np.ndarray) -> np.ndarray:
-        zeros = [np.zeros_like(theta)] * prefix
-        return np.stack([*zeros, np.cos(theta), np.sin(theta), thetadot], axis=-1)
 
-    return make
+def _cart_pole_obs(theta: np.ndarray, thetadot: np.ndarray) -> np.ndarray:
+    return CartPoleEnv.observe(0.0, 0.0, theta, thetadot)  # the cart at rest in the centre
 
 
 def _inverted_pendulum_obs(theta: np.ndarray, thetadot: np.ndarray) -> np.ndarray:
@@ -45,20 +44,12 @@ def _inverted_pendulum_obs(theta: np.ndarray, thetadot: np.ndarray) -> np.ndarra
     return np.stack([zeros, theta, zeros, thetadot], axis=-1)  # [x, angle, x_dot, angle_dot]
 
 
-def _view_grid(env_id: str, reach: tuple[float, float] | None = None, note: str = "") -> AngleGrid:
-    """The grid of an environment with a discrete angle view (which ends in theta, thetadot):
-    its (cos, sin) pair where the view reads it, out to the view's bounds unless ``reach``."""
-    view = ANGLE_VIEWS[env_id]
-    theta_max, thetadot_max = reach or (view.high[-2], view.high[-1])
-    return AngleGrid(_cos_sin_obs(view.cos_index), theta_max, thetadot_max, note)
-
-
 ANGLE_GRIDS: dict[str, AngleGrid] = {
-    # Pendulum's view has no bounds of its own: its observation space's, [-pi, pi) x [-8, 8]
-    "Pendulum-v1": _view_grid("Pendulum-v1", (math.pi, 8.0)),
-    BALANCE_ID: _view_grid(BALANCE_ID, note=CART_AT_REST),
-    SWINGUP_ID: _view_grid(SWINGUP_ID, note=CART_AT_REST),
-    "InvertedPendulum-v5": AngleGrid(_inverted_pendulum_obs, 0.2, 2.0, CART_AT_REST),
+    "Pendulum-v1": AngleGrid(_pendulum_obs, math.pi, 8.0),  # its observation space's bounds
+    # balance: the angles before termination (12 degrees) and the speeds seen there
+    BALANCE_ID: AngleGrid(_cart_pole_obs, CartPoleEnv.theta_threshold, 3.0, CART_AT_REST, "pole"),
+    SWINGUP_ID: AngleGrid(_cart_pole_obs, math.pi, 10.0, CART_AT_REST, "pole"),
+    "InvertedPendulum-v5": AngleGrid(_inverted_pendulum_obs, 0.2, 2.0, CART_AT_REST, "pole"),
 }
 
 
@@ -79,7 +70,8 @@ def _pendulum_axes(obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _cart_pole_axes(obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    return obs[:, 0], np.arctan2(obs[:, 3], obs[:, 2])  # [x, x_dot, cos, sin, thetadot]
+    x = obs[:, 0] * CartPoleEnv.obs_scales[0]  # CartPoleEnv.observe: [x / 2.4, ..., cos, sin, .]
+    return x, np.arctan2(obs[:, 3], obs[:, 2])
 
 
 def _inverted_pendulum_axes(obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -87,7 +79,11 @@ def _inverted_pendulum_axes(obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 _CART_AXES = ("cart position x (m)", "pole angle θ (rad, 0 = upright)")
-_CART_OBS = r"(x, \dot x, \cos\theta, \sin\theta, \dot\theta)"
+_X, _XDOT, _THETADOT = (f"{v:g}" for v in CartPoleEnv.obs_scales)
+_CART_OBS = (
+    rf"(\tfrac{{x}}{{{_X}}}, \tfrac{{\dot x}}{{{_XDOT}}}, \cos\theta, \sin\theta, "
+    rf"\tfrac{{\dot\theta}}{{{_THETADOT}}})"
+)  # CartPoleEnv.observe
 STATE_AXES: dict[str, StateAxes] = {
     "Pendulum-v1": StateAxes("angle θ (rad, 0 = upright)", "angular velocity θ̇ (rad/s)",
                              _pendulum_axes, r"(\cos\theta, \sin\theta, \dot\theta)"),

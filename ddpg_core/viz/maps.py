@@ -49,14 +49,22 @@ def heatmap(
 
 
 def actor_critic_map_figures(maps: ActorCriticMaps) -> tuple[go.Figure, go.Figure]:
-    """Heatmaps of the actor's mu(s) and of the critic's Q(s, mu(s))."""
-    grid = (maps.theta, maps.thetadot)
+    """Heatmaps of the actor's mu(s) and of the critic's Q(s, mu(s)), their axes the pole's
+    angle and angular velocity where the maps are a cart-pole's."""
+    axes = (maps.theta, maps.thetadot, *angle_axes(maps.subject))
     return (
-        heatmap(*grid, maps.mu, "Actor μ(s): the action it picks", AXES["theta"],
-                AXES["thetadot"], z_title="action", zmid=0),
-        heatmap(*grid, maps.q, "Critic Q(s, μ(s)): the return it expects", AXES["theta"],
-                AXES["thetadot"], z_title="Q", colorscale="Viridis"),
+        heatmap(*axes[:2], maps.mu, "Actor μ(s): the action it picks", *axes[2:],
+                z_title="action", zmid=0),
+        heatmap(*axes[:2], maps.q, "Critic Q(s, μ(s)): the return it expects", *axes[2:],
+                z_title="Q", colorscale="Viridis"),
     )  # fmt: skip
+
+
+def angle_axes(subject: str = "") -> tuple[str, str]:
+    """The angle's and the angular velocity's axis titles, of ``subject`` ("pole") if given."""
+    if not subject:
+        return AXES["theta"], AXES["thetadot"]
+    return f"{subject} {AXES['theta']}", f"{subject} {AXES['thetadot']}"
 
 
 def value_map_figures(

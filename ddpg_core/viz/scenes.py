@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 import plotly.graph_objects as go
 
-from ddpg_core.envs import BALANCE_ID, SWINGUP_ID
+from ddpg_core.envs import BALANCE_ID, SWINGUP_ID, CartPoleEnv
 from ddpg_core.viz.figure import SCENE_MARGIN, figure
 
 
@@ -86,7 +86,12 @@ _PENDULUM = Scene(
     dt=0.05,
 )  # fmt: skip
 _CART_POLE = Scene(
-    _cart_pole_parts(1.0, 0.5, 0.3), (CART, ROD), (-3.5, 3.5), (-1.3, 1.3), _track(2.4), dt=0.02
+    _cart_pole_parts(1.0, 0.5, 0.3),
+    (CART, ROD),
+    (-3.5, 3.5),
+    (-1.3, 1.3),
+    _track(2.4),
+    dt=CartPoleEnv.dt,
 )
 _INVERTED_PENDULUM = Scene(
     _cart_pole_parts(0.6, 0.2, 0.1), (CART, ROD), (-1.4, 1.4), (-0.8, 0.8), _track(1.0), dt=0.04
