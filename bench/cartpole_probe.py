@@ -104,9 +104,10 @@ def physics(env: gym.Env) -> dict[str, str]:
             "action -> force": f"Box[-1,1] x {u.force_mag:g} N (clipped)",
             "masses": f"cart {u.cart_mass} kg, pole {u.pole_mass} kg (rod)",
             "pole length": f"{u.pole_length} m (pivot to tip)",
-            "observation": "x, x_dot, cos th, sin th, th_dot",
+            "observation": "x/{:g}, x_dot/{:g}, cos th, sin th, th_dot/{:g}".format(*u.obs_scales),
             "termination": f"|th|>{math.degrees(u.theta_threshold):.1f} deg, |x|>{u.x_threshold}",
-            "reward per step": "+1 (also on the terminating step)",
+            "reward per step": f"1 - (x/{u.x_threshold:g})^2/2 - (th/"
+            f"{math.degrees(u.theta_threshold):g} deg)^2/2, 0 on the terminating step",
             "max force / total mass": f"{u.force_mag / (u.cart_mass + u.pole_mass):.1f} m/s^2",
             "angle signal before termination": f"cos th {math.cos(u.theta_threshold):.3f}..1, "
             f"sin th +-{math.sin(u.theta_threshold):.3f}",
@@ -145,8 +146,12 @@ def physics(env: gym.Env) -> dict[str, str]:
         "[" + ", ".join(f"{h:.3g}" for h in obs.high) + "]" if np.isfinite(obs.high).any() else
         "all +-inf"
     )  # fmt: skip
-    noise = getattr(u, "_reset_noise_scale", 0.05)  # both classic cart-poles: U(-0.05, 0.05)
-    rows["reset distribution"] = f"x, x_dot, th, th_dot ~ U(-{noise:g}, {noise:g})"
+    if spec.id.startswith("ddpg_core/"):
+        x, v, th, _ = u.start_spread  # theta_dot's is theta's
+        rows["reset distribution"] = f"x ~ U(+-{x:g}), x_dot ~ U(+-{v:g}), th, th_dot ~ U(+-{th:g})"
+    else:
+        noise = getattr(u, "_reset_noise_scale", 0.05)  # CartPole-v1: U(-0.05, 0.05)
+        rows["reset distribution"] = f"x, x_dot, th, th_dot ~ U(-{noise:g}, {noise:g})"
     return rows
 
 
@@ -164,18 +169,19 @@ def random_survival(env_id: str, seeds: int) -> list[int]:
     return lengths
 
 
-def controlled_return(probe: Probe, env: gym.Env, start: State | None) -> float:
-    """Return of one episode under the linear feedback; `start` overrides the reset state."""
+def controlled_return(probe: Probe, env: gym.Env, start: State | None) -> tuple[float, bool]:
+    """Return of one episode under the linear feedback, and whether it lasted the whole
+    episode (was not terminated); `start` overrides the reset state."""
     if start is not None:
         probe.place(env, start)
     kp, kd, kx, kv = probe.gains
-    total, done = 0.0, False
-    while not done:
+    total, terminated, truncated = 0.0, False, False
+    while not (terminated or truncated):
         x, x_dot, theta, theta_dot = probe.read(env)
         force = kp * theta + kd * theta_dot + kx * x + kv * x_dot
         _, reward, terminated, truncated, _ = env.step(probe.act(env, force))
-        total, done = total + float(reward), terminated or truncated
-    return total
+        total += float(reward)
+    return total, not terminated
 
 
 def main() -> None:
@@ -195,16 +201,15 @@ def main() -> None:
         returns = []
         for seed in range(args.seeds):
             env.reset(seed=seed)
-            returns.append(controlled_return(probe, env, None))
+            returns.append(controlled_return(probe, env, None)[0])
         rows["feedback: mean return"] = (
             f"{np.mean(returns):.1f} ({min(returns):g}-{max(returns):g})"
         )
-        full = env.spec.max_episode_steps
         held = []
         for deg in START_ANGLES_DEG:
             env.reset(seed=0)
-            ret = controlled_return(probe, env, (0.0, 0.0, math.radians(deg), 0.0))
-            held.append(f"{deg}:{'ok' if ret >= full - 1 else int(ret)}")
+            ret, lasted = controlled_return(probe, env, (0.0, 0.0, math.radians(deg), 0.0))
+            held.append(f"{deg}:{'ok' if lasted else int(ret)}")
         rows["feedback from start angle (deg)"] = " ".join(held)
         results[probe.env_id] = rows
         env.close()

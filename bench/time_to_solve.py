@@ -21,6 +21,7 @@ import time
 import gymnasium as gym
 import numpy as np
 
+from bench.peers import PeerAgent
 from ddpg_core.agents import get_algo
 from ddpg_core.config import parse_overrides
 from ddpg_core.evaluation import run_greedy_episodes, solve_threshold
@@ -43,19 +44,6 @@ def ours(seed: int, max_steps: int, changes: dict) -> tuple[int | None, float]:
         if trainer.history.evals[-1]["return_mean"] >= THRESHOLD:
             return trainer.steps, trainer.history.evals[-1]["wall_s"]
     return None, trainer.wall_s
-
-
-class PeerAgent:
-    """Stable-Baselines3's model seen through the act_batch interface of our evaluation."""
-
-    def __init__(self, model) -> None:
-        self.model = model
-
-    def act_batch(self, obs: np.ndarray) -> np.ndarray:
-        return self.model.predict(obs, deterministic=True)[0]
-
-    def q_values(self, obs: np.ndarray, actions: np.ndarray) -> np.ndarray:
-        return np.zeros(len(obs))  # not compared here
 
 
 def peer(seed: int, max_steps: int = 20_000) -> tuple[int | None, float]:
