@@ -158,7 +158,7 @@ def test_episode_gif_loops_the_episode():
     data, speed = viz.episode_gif(SWINGUP_ID, states, max_s=10)
     gif = Image.open(io.BytesIO(data))
     assert data[:6] == b"GIF89a" and gif.n_frames == 50 and gif.info["loop"] == 0
-    assert gif.info["duration"] == 40 and speed == pytest.approx(0.5)  # 20 ms steps, 40 ms floor
+    assert gif.info["duration"] == 40 and speed == pytest.approx(1.0)  # 40 ms steps, real time
     first = np.array(gif.convert("RGB"))
     gif.seek(49)
     assert not np.array_equal(first, np.array(gif.convert("RGB")))  # the pole moved

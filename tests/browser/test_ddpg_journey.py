@@ -125,3 +125,22 @@ def test_ddpg_solves_pendulum_live_and_says_when(app: App):
     app.shot("ddpg-solved")
     app.page.get_by_role("button", name="Pause", exact=True).click()
     app.assert_no_exception()
+
+
+def test_ddpg_trains_the_pymunk_cart_live_with_its_preset_and_the_poles_maps(app: App):
+    app.goto("ddpg?env=ddpg_core%2FCartPoleBalance-v0")  # a link that names only the task
+    assert app.page.get_by_role("radio", name="cart", exact=True).is_checked()
+    app.page.get_by_role("button", name="Train", exact=True).click()
+    _wait_for_steps(app, 1_500)  # past the 1,000 random steps: learning has begun
+    _wait_until(lambda: _plotted_points(app, "Return per episode") >= 1, "episodes plotted")
+    main = app.page.locator('[data-testid="stMain"]')
+    assert "The dashed line is what counts as solved: a mean return of 475." in main.inner_text()
+    actor = app.page.locator(".js-plotly-plot").filter(has_text="Actor μ(s)").first
+    _wait_until(lambda: "pole angular velocity θ̇" in (actor.text_content() or ""), "pole axes")
+    replay = app.page.locator('[data-testid="stImage"] img').first
+    _wait_until(lambda: replay.evaluate("img => img.naturalWidth") > 0, "the cart's replay")
+    app.shot("ddpg-cart-training")
+    app.page.get_by_role("button", name="Pause", exact=True).click()
+    train = app.page.get_by_role("button", name="Train", exact=True)
+    _wait_until(lambda: train.is_enabled(), "Train to be offered again after Pause")
+    app.assert_no_exception()
