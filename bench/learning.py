@@ -112,8 +112,10 @@ def held(task: Task, evals: list[dict], solved: dict | None) -> bool | None:
     """Did every evaluation in the ``task.hold`` steps after the solve stay within
     HOLD_TOLERANCE of the threshold? None when the task has no hold target, or when the run
     ended before those steps were over."""
-    if task.hold is None or solved is None:
-        return None if task.hold is None else False
+    if task.hold is None:
+        return None
+    if solved is None:
+        return False
     after = [e for e in evals if solved["step"] < e["step"] <= solved["step"] + task.hold]
     if not after or after[-1]["step"] < solved["step"] + task.hold:
         return None

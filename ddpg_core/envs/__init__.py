@@ -28,6 +28,7 @@ from ddpg_core.envs.wrappers import (
 __all__ = [
     "ANGLE_VIEWS",
     "BALANCE_ID",
+    "CART_POLE_BOUNDS",
     "SWINGUP_ID",
     "AngleObservation",
     "AngleView",
@@ -80,23 +81,33 @@ class AngleView:
     high: tuple[float, ...] | None = None
 
 
+# The cart-poles' state bounds in metres, m/s, rad and rad/s: the track, speeds seen under
+# random actions, and for balance only the angles before termination (12 degrees). The
+# discrete angle views and the value pictures (``views.ANGLE_GRIDS``) both reach this far.
+CART_POLE_BOUNDS: dict[str, tuple[float, float, float, float]] = {
+    BALANCE_ID: (CartPoleEnv.x_threshold, 2.0, CartPoleEnv.theta_threshold, 3.0),
+    SWINGUP_ID: (CartPoleEnv.x_threshold, 5.0, math.pi, 10.0),
+}
+
+
 def _scaled_high(x: float, x_dot: float, theta: float, theta_dot: float) -> tuple[float, ...]:
     """Bounds in metres, m/s, rad and rad/s, in the units the cart-pole observes them."""
     sx, sv, sw = CartPoleEnv.obs_scales
     return (x / sx, x_dot / sv, theta, theta_dot / sw)
 
 
-_BALANCE_HIGH = _scaled_high(CartPoleEnv.x_threshold, 2.0, CartPoleEnv.theta_threshold, 3.0)
-_SWINGUP_HIGH = _scaled_high(CartPoleEnv.x_threshold, 5.0, math.pi, 10.0)
+def _cart_pole_view(env_id: str) -> AngleView:
+    high = _scaled_high(*CART_POLE_BOUNDS[env_id])
+    return AngleView(2, tuple(-h for h in high), high)
+
 
 ANGLE_VIEWS: dict[str, AngleView] = {
     # [theta, theta_dot] over Pendulum's own bounds: [-pi, pi) x [-8, 8]
     "Pendulum-v1": AngleView(0),
-    # [x, x_dot, theta, theta_dot] (x, x_dot and theta_dot scaled as CartPoleEnv.observe
-    # does): the track, speeds seen under random actions, and for balance only the angles
-    # before termination (12 degrees)
-    BALANCE_ID: AngleView(2, tuple(-h for h in _BALANCE_HIGH), _BALANCE_HIGH),
-    SWINGUP_ID: AngleView(2, tuple(-h for h in _SWINGUP_HIGH), _SWINGUP_HIGH),
+    # [x, x_dot, theta, theta_dot] over CART_POLE_BOUNDS (x, x_dot and theta_dot scaled as
+    # CartPoleEnv.observe does)
+    BALANCE_ID: _cart_pole_view(BALANCE_ID),
+    SWINGUP_ID: _cart_pole_view(SWINGUP_ID),
 }
 
 

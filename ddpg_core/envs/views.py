@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ddpg_core.envs import BALANCE_ID, SWINGUP_ID
+from ddpg_core.envs import BALANCE_ID, CART_POLE_BOUNDS, SWINGUP_ID
 from ddpg_core.envs.cartpole import CartPoleEnv
 
 CART_AT_REST = "cart at rest in the centre"
@@ -39,6 +39,11 @@ def _cart_pole_obs(theta: np.ndarray, thetadot: np.ndarray) -> np.ndarray:
     return CartPoleEnv.observe(0.0, 0.0, theta, thetadot)  # the cart at rest in the centre
 
 
+def _cart_pole_grid(env_id: str) -> AngleGrid:
+    _, _, theta_max, thetadot_max = CART_POLE_BOUNDS[env_id]
+    return AngleGrid(_cart_pole_obs, theta_max, thetadot_max, CART_AT_REST, "pole")
+
+
 def _inverted_pendulum_obs(theta: np.ndarray, thetadot: np.ndarray) -> np.ndarray:
     zeros = np.zeros_like(theta)
     return np.stack([zeros, theta, zeros, thetadot], axis=-1)  # [x, angle, x_dot, angle_dot]
@@ -46,9 +51,8 @@ def _inverted_pendulum_obs(theta: np.ndarray, thetadot: np.ndarray) -> np.ndarra
 
 ANGLE_GRIDS: dict[str, AngleGrid] = {
     "Pendulum-v1": AngleGrid(_pendulum_obs, math.pi, 8.0),  # its observation space's bounds
-    # balance: the angles before termination (12 degrees) and the speeds seen there
-    BALANCE_ID: AngleGrid(_cart_pole_obs, CartPoleEnv.theta_threshold, 3.0, CART_AT_REST, "pole"),
-    SWINGUP_ID: AngleGrid(_cart_pole_obs, math.pi, 10.0, CART_AT_REST, "pole"),
+    BALANCE_ID: _cart_pole_grid(BALANCE_ID),  # the angle and speed of CART_POLE_BOUNDS
+    SWINGUP_ID: _cart_pole_grid(SWINGUP_ID),
     "InvertedPendulum-v5": AngleGrid(_inverted_pendulum_obs, 0.2, 2.0, CART_AT_REST, "pole"),
 }
 
