@@ -93,7 +93,8 @@ def run(task: Task, seed: int, steps: int, peer: bool = False) -> dict:
     else:
         trainer = Trainer(task.algo, config, task.env_id, seed, eval_every=task.eval_every)
         trainer.run(steps=steps)
-        evals, wall_s, status = trainer.history.evals, trainer.wall_s, trainer.history.status
+        evals, wall_s = trainer.history.evals, trainer.wall_s
+        status = "diverged" if trainer.diverged else "done"
     returns = [e["return_mean"] for e in evals]
     solved = first_solved(evals, task.env_id)
     return {

@@ -322,6 +322,24 @@ def test_the_panel_says_when_and_how_fast_the_task_was_solved(ddpg):
         "Solved at step 1,000: the greedy policy's mean return reached -150 (at least -200) "
         "after 1.2 s of training."
     ]
+    assert not ddpg.warning
+
+
+def test_the_panel_says_when_a_solved_run_has_lost_it_since(ddpg):
+    trainer = ddpg.session_state["live_trainer.ddpg"].trainer
+    trainer.history.evals += [
+        {"step": 500, "return_mean": -150.0, "return_std": 1.0, "wall_s": 0.4, "q_pred": 0.0,
+         "mc_return": 0.0},
+        {"step": 1000, "return_mean": -412.0, "return_std": 1.0, "wall_s": 1.25, "q_pred": 0.0,
+         "mc_return": 0.0},
+    ]  # fmt: skip
+    ddpg.run()
+    assert [s.value[:16] for s in ddpg.success] == ["Solved at step 5"]
+    assert [w.value for w in ddpg.warning] == [
+        "Lost since: the latest evaluation, at step 1,000, returned -412, below the line "
+        "again. An agent can lose a policy it has found; keep training to see whether it "
+        "finds it again."
+    ]
 
 
 def test_each_page_freezes_the_collector_once_after_its_first_run(monkeypatch):

@@ -254,6 +254,28 @@ def _waiting(run: LiveRun) -> None:
         )
 
 
+def _solved(trainer: Trainer) -> None:
+    """When the run first solved its task, and, if the latest evaluation has fallen below
+    the threshold again, that it has lost it since."""
+    solved, threshold = trainer.solved_eval(), solve_threshold(trainer.env_id)
+    if solved is None:
+        return
+    st.success(
+        f"Solved at step {solved['step']:,}: the greedy policy's mean return reached "
+        f"{solved['return_mean']:.0f} (at least {threshold:.0f}) "
+        f"after {solved['wall_s']:.1f} s of training.",
+        icon=":material/check_circle:",
+    )
+    last = trainer.history.evals[-1]
+    if last["return_mean"] < threshold:
+        st.warning(
+            f"Lost since: the latest evaluation, at step {last['step']:,}, returned "
+            f"{last['return_mean']:.0f}, below the line again. An agent can lose a policy it "
+            "has found; keep training to see whether it finds it again.",
+            icon=":material/trending_down:",
+        )
+
+
 def _status(trainer: Trainer | None) -> None:
     if trainer is None:
         return
@@ -267,14 +289,7 @@ def _status(trainer: Trainer | None) -> None:
     cols[1].metric("Episodes", len(history.episodes))
     cols[2].metric("Last episode return", last_ep, help="Undiscounted, with exploration noise")
     cols[3].metric("Eval return", last_eval, help="Mean over greedy episodes (no noise)")
-    solved = trainer.solved_eval()
-    if solved is not None:
-        st.success(
-            f"Solved at step {solved['step']:,}: the greedy policy's mean return reached "
-            f"{solved['return_mean']:.0f} (at least {solve_threshold(trainer.env_id):.0f}) "
-            f"after {solved['wall_s']:.1f} s of training.",
-            icon=":material/check_circle:",
-        )
+    _solved(trainer)
     warmup = trainer.config.learning_starts
     if trainer.steps < warmup:
         kept = "to fill the replay buffer" if trainer.config.replay else "(there is no replay)"
