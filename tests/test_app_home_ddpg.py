@@ -309,15 +309,20 @@ def test_each_drawing_draws_in_order_and_one_failing_leaves_the_others():
     assert [e.value for e in at.error] == ["Could not draw the charts: 'missing chart'"]
 
 
-def test_the_panel_says_when_and_how_fast_the_task_was_solved(ddpg):
+def _two_evaluations(ddpg, first: float, second: float) -> None:
+    """Give the page's trainer evaluations at steps 500 and 1,000 (after 0.4 and 1.25 s)
+    with these mean returns, and run the page."""
     trainer = ddpg.session_state["live_trainer.ddpg"].trainer
     trainer.history.evals += [
-        {"step": 500, "return_mean": -900.0, "return_std": 1.0, "wall_s": 0.4, "q_pred": 0.0,
-         "mc_return": 0.0},
-        {"step": 1000, "return_mean": -150.0, "return_std": 1.0, "wall_s": 1.25, "q_pred": 0.0,
-         "mc_return": 0.0},
+        {"step": step, "return_mean": value, "return_std": 1.0, "wall_s": wall_s,
+         "q_pred": 0.0, "mc_return": 0.0}
+        for step, value, wall_s in ((500, first, 0.4), (1000, second, 1.25))
     ]  # fmt: skip
     ddpg.run()
+
+
+def test_the_panel_says_when_and_how_fast_the_task_was_solved(ddpg):
+    _two_evaluations(ddpg, -900.0, -150.0)
     assert [s.value for s in ddpg.success] == [
         "Solved at step 1,000: the greedy policy's mean return reached -150 (at least -200) "
         "after 1.2 s of training."
@@ -326,14 +331,7 @@ def test_the_panel_says_when_and_how_fast_the_task_was_solved(ddpg):
 
 
 def test_the_panel_says_when_a_solved_run_has_lost_it_since(ddpg):
-    trainer = ddpg.session_state["live_trainer.ddpg"].trainer
-    trainer.history.evals += [
-        {"step": 500, "return_mean": -150.0, "return_std": 1.0, "wall_s": 0.4, "q_pred": 0.0,
-         "mc_return": 0.0},
-        {"step": 1000, "return_mean": -412.0, "return_std": 1.0, "wall_s": 1.25, "q_pred": 0.0,
-         "mc_return": 0.0},
-    ]  # fmt: skip
-    ddpg.run()
+    _two_evaluations(ddpg, -150.0, -412.0)
     assert [s.value[:16] for s in ddpg.success] == ["Solved at step 5"]
     assert [w.value for w in ddpg.warning] == [
         "Lost since: the latest evaluation, at step 1,000, returned -412, below the line "
