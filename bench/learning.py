@@ -5,6 +5,7 @@
     python bench/learning.py ddpg-cart-balance --peer   # and SB3's TD3 beside ours
     python bench/learning.py ddpg-cart-swingup --peer-only --seeds 0 1   # TD3 alone
     python bench/learning.py ddpg-cart-balance --seeds 0 1 --steps 5000
+    python bench/learning.py td3-cart-balance --set policy_delay=1   # one setting changed
 
 Figures go into BENCHMARKS.md with the command that printed them.
 """
@@ -15,9 +16,10 @@ import argparse
 import statistics
 import sys
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 from ddpg_core.agents import get_algo
+from ddpg_core.config import parse_overrides
 from ddpg_core.envs import BALANCE_ID, SWINGUP_ID
 from ddpg_core.evaluation import first_solved, solve_threshold
 from ddpg_core.nets import set_torch_threads
@@ -58,6 +60,10 @@ TASKS = {
         preset="cart",
         within=50_000,
         eval_every=2_500,
+    ),
+    # TD3 (ddpg_core/agents/td3.py) with the same preset, against the same targets
+    "td3-cart-balance": Task(
+        "td3", BALANCE_ID, 20_000, (0, 1, 2, 3, 4), preset="cart", within=10_000, hold=10_000
     ),
     # lesson 3: does a table learn the binned cart? (3 x 6 x 8 x 12 cells over x, x_dot,
     # theta, theta_dot within the balance task's limits, 3 forces: -10, 0, +10 N)
@@ -157,15 +163,26 @@ def main(argv: list[str]) -> None:
         "--peer", action="store_true", help="also SB3's TD3 with the same config (DDPG tasks)"
     )
     parser.add_argument("--peer-only", action="store_true", help="SB3's TD3 only")
+    parser.add_argument(
+        "--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+        help="change a config field of every task run, e.g. tau=0.01 (repeatable)",
+    )  # fmt: skip
     args = parser.parse_args(argv)
     set_torch_threads(1)
     for name in args.tasks or list(TASKS):
         task = TASKS[name]
+        if args.overrides:
+            config_cls = get_algo(task.algo).config_cls
+            changes = {**task.changes, **parse_overrides(config_cls, args.overrides)}
+            task = replace(task, changes=changes)
         seeds, steps = args.seeds or task.seeds, args.steps or task.steps
-        print(f"\n## {name}: {task.algo} on {task.env_id}, {steps} steps, preset {task.preset}")
+        print(
+            f"\n## {name}: {task.algo} on {task.env_id}, {steps} steps, preset {task.preset}, "
+            f"changes {task.changes or 'none'}"
+        )
         if not args.peer_only:
             report("ours", task, [run(task, seed, steps) for seed in seeds])
-        if (args.peer or args.peer_only) and task.algo == "ddpg":
+        if (args.peer or args.peer_only) and task.algo in ("ddpg", "td3"):
             report("SB3 TD3", task, [run(task, seed, steps, peer=True) for seed in seeds])
 
 

@@ -1,10 +1,20 @@
 """Unit tests: each agent's update against the equation in its docstring."""
 
+import copy
+
 import numpy as np
 import pytest
 import torch
 
-from ddpg_core.agents import ALGOS, Agent, DDPGAgent, DQNAgent, QLearningAgent, get_algo
+from ddpg_core.agents import (
+    ALGOS,
+    Agent,
+    DDPGAgent,
+    DQNAgent,
+    QLearningAgent,
+    TD3Agent,
+    get_algo,
+)
 from ddpg_core.buffers import Batch
 from ddpg_core.config import ConfigError, structural_changes
 from ddpg_core.envs import make_env
@@ -240,6 +250,9 @@ def test_tabular_update_is_the_q_learning_rule():
         ("qlearning", {"obs_bins": (1, 5)}, "obs_bins must give 2 or more"),
         ("qlearning", {"alpha": 0}, "alpha must be in"),
         ("ddpg", {"taus": 0.1}, "unexpected keyword argument 'taus'"),
+        ("td3", {"policy_delay": 0}, r"policy_delay must be in \[1, 100\]"),
+        ("td3", {"target_noise": -0.1}, "target_noise must be in"),
+        ("td3", {"target_networks": False}, "TD3 needs its target networks"),
     ],
 )
 def test_configs_reject_bad_values_in_plain_words(algo, changes, message):
@@ -259,10 +272,90 @@ def test_presets():
 def test_dpg_is_ddpg_without_stabilisers():
     cfg = get_algo("dpg").config()
     assert not cfg.replay and not cfg.target_networks and cfg.batch_size == 1
-    assert set(ALGOS) == {"qlearning", "dqn", "dpg", "ddpg"}
+    assert set(ALGOS) == {"qlearning", "dqn", "dpg", "ddpg", "td3"}
 
 
 def test_agents_refuse_the_wrong_kind_of_space():
     env = make_env("Pendulum-v1", discrete_actions=3)
     with pytest.raises(TypeError, match="continuous"):
         DDPGAgent(get_algo("ddpg").config(), env.observation_space, env.action_space, 0)
+
+
+def _td3(**changes):
+    env = make_env("Pendulum-v1")
+    return TD3Agent(get_algo("td3").config(**changes), env.observation_space, env.action_space, 0)
+
+
+def test_td3_target_is_the_smaller_twin_at_the_smoothed_clipped_action():
+    """y = r + gamma (1 - d) min_j Q'_j(s', clip(mu'(s') + clip(eps, -c, c), low, high))."""
+    agent = _td3(target_noise=0.7, target_noise_clip=0.4)
+    batch = _batch(32, terminated=torch.tensor([1.0] * 8 + [0.0] * 24))
+    replay = torch.Generator().set_state(agent.smoothing.get_state())  # the same eps again
+    with torch.no_grad():
+        mu = agent.actor_targ(batch.next_obs)
+        eps = (torch.randn(mu.shape, generator=replay) * 0.7).clamp(-0.4, 0.4)
+        a = (mu + 2.0 * eps).clamp(-2.0, 2.0)  # Pendulum: torque in [-2, 2], half range 2
+        q1, q2 = agent.critic_targ(batch.next_obs, a), agent.critic2_targ(batch.next_obs, a)
+        y = batch.reward + agent.config.gamma * (1 - batch.terminated) * torch.minimum(q1, q2)
+    assert not torch.equal(q1, q2)  # the twins start from different weights
+    torch.testing.assert_close(agent.critic_target(batch), y)
+    loss, q_made = agent.critic_loss(batch, y)
+    with torch.no_grad():
+        q = agent.critic(batch.obs, batch.action)
+        both = ((y - q) ** 2).mean() + ((y - agent.critic2(batch.obs, batch.action)) ** 2).mean()
+    torch.testing.assert_close(loss.detach(), both)
+    torch.testing.assert_close(q_made.detach(), q)
+
+
+def test_td3_without_smoothing_noise_targets_the_target_actors_action():
+    agent = _td3(target_noise=0.0)
+    batch = _batch(16)
+    with torch.no_grad():
+        a = agent.actor_targ(batch.next_obs)
+        q1, q2 = agent.critic_targ(batch.next_obs, a), agent.critic2_targ(batch.next_obs, a)
+        q = torch.minimum(q1, q2)
+    torch.testing.assert_close(agent.critic_target(batch), batch.reward + agent.config.gamma * q)
+
+
+def _moved(before, module):
+    """Did any of ``module``'s parameters change since ``before`` (their clones)?"""
+    return any(not torch.equal(a, b) for a, b in zip(before, module.parameters(), strict=True))
+
+
+def _clone(module):
+    return [p.clone() for p in module.parameters()]
+
+
+def test_td3_moves_actor_and_targets_only_on_every_dth_critic_update():
+    agent = _td3(policy_delay=3, tau=0.5)
+    moved = []
+    for i in range(6):
+        actor, critic2 = _clone(agent.actor), _clone(agent.critic2)
+        stats = agent.update(_batch(seed=i))
+        assert np.isfinite(stats["actor_loss"]) and _moved(critic2, agent.critic2)
+        moved.append(_moved(actor, agent.actor))
+    assert moved == [False, False, True, False, False, True]
+    assert agent.target_updates == 2  # the targets moved with the actor
+    assert agent.target_distance() == pytest.approx(
+        param_distance(agent.actor, agent.actor_targ)
+        + param_distance(agent.critic, agent.critic_targ)
+        + param_distance(agent.critic2, agent.critic2_targ)
+    )
+
+
+def test_td3_with_one_critic_step_per_actor_step_updates_both_every_time():
+    agent = _td3(policy_delay=1)
+    actor = _clone(agent.actor)
+    agent.update(_batch())
+    assert _moved(actor, agent.actor)
+    assert all(p.requires_grad for p in agent.critic2.parameters())  # unfrozen after the actor
+
+
+def test_td3_same_seed_same_updates_and_a_state_dict_resumes_its_noise_and_delay():
+    a, b = _td3(), _td3()
+    for i in range(3):
+        assert a.update(_batch(seed=i)) == b.update(_batch(seed=i))
+    resumed = _td3()
+    resumed.load_state_dict(copy.deepcopy(a.state_dict()))  # as a checkpoint's bytes do
+    assert resumed.critic_updates == 3
+    assert a.update(_batch(seed=9)) == resumed.update(_batch(seed=9))

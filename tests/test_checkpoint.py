@@ -38,7 +38,7 @@ def test_round_trip_gives_the_same_actions(trained, tmp_path):
 
 
 def test_bytes_round_trip_for_every_algorithm():
-    for algo in ("qlearning", "dqn", "dpg"):
+    for algo in ("qlearning", "dqn", "dpg", "td3"):
         trainer = Trainer(algo, get_algo(algo).config(), "Pendulum-v1", eval_every=10_000)
         trainer.run(steps=50)
         restored = trainer_from_checkpoint(load_checkpoint(checkpoint_bytes(trainer)))

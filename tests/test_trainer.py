@@ -12,6 +12,7 @@ from ddpg_core.trainer import Trainer
 
 SMOKE = {
     "ddpg": dict(learning_starts=100, batch_size=32),
+    "td3": dict(learning_starts=100, batch_size=32),
     "dpg": {},
     "dqn": dict(learning_starts=100, batch_size=32),
     "qlearning": {},
@@ -36,11 +37,11 @@ def test_every_algorithm_runs_and_records_history(algo):
     assert [e["step"] for e in history.evals] == [200, 400]
     assert np.isfinite([e["return_mean"] for e in history.evals]).all()
     assert history.metrics["step"] == [50, 100, 150, 200, 250, 300, 350, 400]
-    loss = "critic_loss" if algo in ("ddpg", "dpg") else "td_loss"  # value-based: no critic
+    loss = "critic_loss" if algo in ("ddpg", "td3", "dpg") else "td_loss"  # value-based: no critic
     assert np.isfinite(history.metrics[loss][-1])
 
 
-@pytest.mark.parametrize("algo", ["ddpg", "dqn"])
+@pytest.mark.parametrize("algo", ["ddpg", "td3", "dqn"])
 def test_same_seed_same_history(algo):
     a, b = _trainer(algo, seed=3), _trainer(algo, seed=3)
     a.run(steps=300)

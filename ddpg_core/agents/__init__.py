@@ -1,4 +1,4 @@
-"""The four learners, one file each, and a registry the trainer, CLI and app share.
+"""The five learners, one file each, and a registry the trainer, CLI and app share.
 
 Every agent implements ``base.Agent`` and every config ``base.AgentConfig``. An ``Algo``
 record says how to build one algorithm: its config class, its agent class, its presets,
@@ -18,6 +18,8 @@ from ddpg_core.agents.dpg import PRESETS as DPG_PRESETS
 from ddpg_core.agents.dpg import DPGAgent, DPGConfig
 from ddpg_core.agents.dqn import DQNAgent, DQNConfig
 from ddpg_core.agents.tabular_q import QLearningAgent, QLearningConfig
+from ddpg_core.agents.td3 import PRESETS as TD3_PRESETS
+from ddpg_core.agents.td3 import TD3Agent, TD3Config
 from ddpg_core.config import ConfigError, build
 
 
@@ -64,6 +66,7 @@ ALGOS: dict[str, Algo] = {
         Algo("dqn", "DQN", DQNConfig, DQNAgent, bins_actions=True),
         Algo("dpg", "DPG (online actor-critic)", DPGConfig, DPGAgent, DPG_PRESETS),
         Algo("ddpg", "DDPG", DDPGConfig, DDPGAgent, DDPG_PRESETS),
+        Algo("td3", "TD3 (twin delayed DDPG)", TD3Config, TD3Agent, TD3_PRESETS),
     )
 }
 
@@ -76,5 +79,6 @@ def get_algo(name: str) -> Algo:
 
 __all__ = [
     "ALGOS", "Agent", "AgentConfig", "Algo", "DDPGAgent", "DDPGConfig", "DPGAgent", "DPGConfig",
-    "DQNAgent", "DQNConfig", "QLearningAgent", "QLearningConfig", "get_algo",
+    "DQNAgent", "DQNConfig", "QLearningAgent", "QLearningConfig", "TD3Agent", "TD3Config",
+    "get_algo",
 ]  # fmt: skip

@@ -152,6 +152,10 @@ class DDPGAgent(Agent):
 
     config_cls = DDPGConfig
     OPTIMISERS = ("actor_opt", "critic_opt")
+    #: What ``state_dict`` holds: each of these attributes' own ``state_dict``.
+    MODULES: ClassVar[tuple[str, ...]] = (
+        "actor", "critic", "actor_targ", "critic_targ", "actor_opt", "critic_opt",
+    )  # fmt: skip
 
     def __init__(self, config: DDPGConfig, obs_space: gym.Space, act_space: gym.Space, seed: int):
         if not isinstance(act_space, gym.spaces.Box):
@@ -300,8 +304,7 @@ class DDPGAgent(Agent):
 
     # ------------------------------------------------------------ checkpoints
     def state_dict(self) -> dict:
-        names = ("actor", "critic", "actor_targ", "critic_targ", "actor_opt", "critic_opt")
-        return {name: getattr(self, name).state_dict() for name in names}
+        return {name: getattr(self, name).state_dict() for name in self.MODULES}
 
     def load_state_dict(self, state: dict) -> None:
         for name, value in state.items():

@@ -1,0 +1,171 @@
+r"""Twin Delayed DDPG, TD3 (Fujimoto, van Hoof and Meger, 2018, arXiv:1802.09477).
+
+DDPG (ddpg.py) with three changes, each aimed at the critic's overestimation: the actor
+climbs the critic's slope, so it seeks out actions where the critic is wrong upwards,
+and the target y copies those errors into the values of other states.
+
+1. **Clipped double Q-learning.** Two critics Q_1, Q_2, each with a target network; both
+   regress on one target that takes the smaller of the two target critics:
+
+       y_i = r_i + gamma * (1 - terminated_i) * min_{j=1,2} Q'_j(s_{i+1}, a~_{i+1})
+       L   = 1/N sum_i (y_i - Q_1(s_i, a_i))^2 + 1/N sum_i (y_i - Q_2(s_i, a_i))^2
+
+2. **Delayed policy updates.** The actor and all the target networks move only on every
+   d-th critic update (``policy_delay``, the paper's d = 2), so the actor climbs a
+   critic whose errors have had time to shrink. The actor follows Q_1 alone:
+
+       grad_{theta^mu} J ~= 1/N sum_i grad_a Q_1(s_i, a)|_{a=mu(s_i)} grad_{theta^mu} mu(s_i)
+
+3. **Target policy smoothing.** The target's action is mu'(s') plus clipped noise, so the
+   target averages Q' over nearby actions and a narrow spike in the critic cannot be
+   exploited:
+
+       a~ = clip(mu'(s') + clip(eps, -c, c), low, high),   eps ~ N(0, sigma~^2)
+
+   (the paper: sigma~ = 0.2, c = 0.5; here both in units of half the action range).
+
+Everything else is DDPG's: replay, Polyak-averaged targets, Gaussian or OU exploration.
+``critic_target`` (y), ``critic_loss`` (L) and ``update`` are the only methods that
+differ; the comments "TD3 change n" mark where each change happens, and "Algorithm 1"
+comments name the lines of the TD3 paper's pseudocode. Its noise eps comes from a
+generator seeded with the agent, so the same seed gives the same run.
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass
+from typing import ClassVar
+
+import gymnasium as gym
+import torch
+
+from ddpg_core.agents.ddpg import PRESETS as DDPG_PRESETS
+from ddpg_core.agents.ddpg import DDPGAgent, DDPGConfig
+from ddpg_core.buffers import Batch
+from ddpg_core.config import ConfigError, check_range, knob
+from ddpg_core.nets import Critic, descend, evaluating, float_tensors, frozen, param_distance
+
+
+@dataclass(frozen=True)
+class TD3Config(DDPGConfig):
+    """DDPG's hyperparameters and TD3's three. The defaults are DDPG's fast preset."""
+
+    LIVE: ClassVar[tuple[str, ...]] = (
+        *DDPGConfig.LIVE, "policy_delay", "target_noise", "target_noise_clip",
+    )  # fmt: skip
+
+    policy_delay: int = knob(2, "d: the actor and the targets move on every d-th critic update")
+    target_noise: float = knob(
+        0.2, "sigma~ of the target policy smoothing noise, in units of half the action range"
+    )
+    target_noise_clip: float = knob(0.5, "c: the smoothing noise is clipped to [-c, c]")
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        check_range("policy_delay", self.policy_delay, 1, 100)
+        check_range("target_noise", self.target_noise, 0, 5)
+        check_range("target_noise_clip", self.target_noise_clip, 0, 5)
+        if not self.target_networks:
+            raise ConfigError("TD3 needs its target networks: target_networks must be true")
+
+
+#: DDPG's fast and cart presets, with TD3's three changes at the paper's d, sigma~ and c.
+PRESETS: dict[str, dict] = {name: dict(DDPG_PRESETS[name]) for name in ("fast", "cart")}
+
+
+class TD3Agent(DDPGAgent):
+    """DDPG's actor, critic and targets, a twin critic Q_2 with its target, one optimiser
+    for both critics, and the generator of the target smoothing noise."""
+
+    config_cls = TD3Config
+    MODULES: ClassVar[tuple[str, ...]] = (*DDPGAgent.MODULES, "critic2", "critic2_targ")
+
+    def __init__(self, config: TD3Config, obs_space: gym.Space, act_space: gym.Space, seed: int):
+        super().__init__(config, obs_space, act_space, seed)
+        # Algorithm 1: "Initialize critic networks Q_theta1, Q_theta2 ... with random
+        #               parameters" and "target networks theta'_2 <- theta_2" (TD3 change 1).
+        twin_gen = torch.Generator().manual_seed(seed + 2)
+        obs_dim, act_dim = obs_space.shape[0], act_space.shape[0]
+        self.critic2 = Critic(
+            obs_dim, act_dim, config.hidden_sizes, twin_gen, config.critic_action_layer,
+            config.batch_norm,
+        )  # fmt: skip
+        self.critic2_targ = copy.deepcopy(self.critic2).requires_grad_(False).eval()
+        self._critic_params = [*self.critic.parameters(), *self.critic2.parameters()]
+        # one Adam over both critics: Adam is per parameter, so this is two Adams in one
+        self.critic_opt = torch.optim.Adam(
+            self._critic_params,
+            lr=config.critic_lr,
+            weight_decay=config.critic_weight_decay,
+            fused=True,
+        )
+        self._targets = float_tensors(self.critic_targ, self.actor_targ, self.critic2_targ)
+        self._online = float_tensors(self.critic, self.actor, self.critic2)
+        self.smoothing = torch.Generator().manual_seed(seed + 3)
+        self._low = torch.as_tensor(self.low, dtype=torch.float32)
+        self._high = torch.as_tensor(self.high, dtype=torch.float32)
+        self._half = torch.as_tensor(self.half_range, dtype=torch.float32)
+        self.critic_updates = 0  # counts toward policy_delay (kept in checkpoints)
+
+    def update(self, batch: Batch) -> dict[str, float]:
+        """One critic step; on every d-th, an actor step and the target update too."""
+        # Algorithm 1: "a~ <- mu'(s') + eps, eps ~ clip(N(0, sigma~), -c, c)" and
+        #              "y <- r + gamma min_{j=1,2} Q'_j(s', a~)".
+        y = self.critic_target(batch)
+        # Algorithm 1: "Update critics theta_j <- argmin N^-1 sum (y - Q_j(s, a))^2".
+        critic_loss, q = self.critic_loss(batch, y)
+        descend(self.critic_opt, critic_loss)
+        self.critic_updates += 1
+        # TD3 change 2, Algorithm 1: "if t mod d then" update the actor and the targets.
+        if self.critic_updates % self.config.policy_delay == 0:
+            with frozen(self._critic_params):
+                # Algorithm 1: "Update phi by the deterministic policy gradient" (on Q_1).
+                actor_loss = self.actor_loss(batch.obs)
+                descend(self.actor_opt, actor_loss)
+            # Algorithm 1: "Update target networks: theta'_j <- tau theta_j + (1 - tau)
+            #               theta'_j, phi' <- tau phi + (1 - tau) phi'".
+            self.update_targets()
+        else:  # the actor waits; its loss is still reported, as it stands now
+            with torch.no_grad():
+                actor_loss = self.actor_loss(batch.obs)
+        stats = {"critic_loss": critic_loss, "actor_loss": actor_loss, "q_mean": q.detach().mean()}
+        return {name: value.item() for name, value in stats.items()}
+
+    @torch.no_grad()
+    def critic_target(self, batch: Batch) -> torch.Tensor:
+        """y_i = r_i + gamma (1 - d_i) min_j Q'_j(s_{i+1}, a~_{i+1}), TD3 changes 1 and 3."""
+        with evaluating(self.actor_targ, self.critic_targ, self.critic2_targ):
+            mu_next = self.actor_targ(batch.next_obs)
+            # TD3 change 3: target policy smoothing, a~ = clip(mu'(s') + clip(eps, -c, c)).
+            eps = torch.randn(mu_next.shape, generator=self.smoothing) * self.config.target_noise
+            clip = self.config.target_noise_clip
+            a_next = mu_next + self._half * eps.clamp(-clip, clip)
+            a_next = torch.maximum(torch.minimum(a_next, self._high), self._low)
+            # TD3 change 1: clipped double Q, the smaller of the two target critics.
+            q_next = torch.minimum(
+                self.critic_targ(batch.next_obs, a_next), self.critic2_targ(batch.next_obs, a_next)
+            )
+        return batch.reward + self.config.gamma * (1.0 - batch.terminated) * q_next
+
+    def critic_loss(self, batch: Batch, y: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """L = mean (y - Q_1)^2 + mean (y - Q_2)^2; returns L and Q_1(s_i, a_i)."""
+        q1 = self.critic(batch.obs, batch.action)
+        q2 = self.critic2(batch.obs, batch.action)
+        return ((y - q1) ** 2).mean() + ((y - q2) ** 2).mean(), q1
+
+    def target_distance(self) -> float:
+        """||theta - theta'|| summed over the actor and both critics."""
+        return super().target_distance() + param_distance(self.critic2, self.critic2_targ)
+
+    def state_dict(self) -> dict:
+        counters = {"critic_updates": self.critic_updates, "smoothing": self.smoothing.get_state()}
+        return {**super().state_dict(), "counters": counters}
+
+    def load_state_dict(self, state: dict) -> None:
+        state = dict(state)
+        counters = state.pop("counters", None)
+        super().load_state_dict(state)
+        if counters is not None:
+            self.critic_updates = int(counters["critic_updates"])
+            self.smoothing.set_state(counters["smoothing"])
