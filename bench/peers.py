@@ -36,9 +36,10 @@ class PeerAgent:
 
 
 def td3_evals(env_id: str, seed: int, steps: int, config, eval_every: int = 500) -> list[dict]:
-    """SB3's TD3 for `steps` env steps with `config`'s (a DDPGConfig) network sizes, γ, τ,
-    learning rates, batch, buffer, warm-up and Gaussian noise σ; TD3's own extras (two
-    critics, delayed actor, target smoothing) at SB3's defaults. Evaluated every
+    """SB3's TD3 for `steps` env steps with `config`'s (a DDPGConfig or TD3Config) network
+    sizes, γ, τ, learning rate (the critic's, for both networks: SB3 takes one), batch,
+    buffer, warm-up and Gaussian noise σ; TD3's own extras (two critics, delayed actor,
+    target smoothing) from a TD3Config, else at SB3's defaults. Evaluated every
     `eval_every` steps on 10 fixed starts, as `Trainer` evaluates ours."""
     from stable_baselines3 import TD3
     from stable_baselines3.common.callbacks import BaseCallback
@@ -67,6 +68,9 @@ def td3_evals(env_id: str, seed: int, steps: int, config, eval_every: int = 500)
         gamma=config.gamma,
         action_noise=NormalActionNoise(np.zeros(act_dim), config.sigma * half_range),
         policy_kwargs={"net_arch": list(config.hidden_sizes)},
+        policy_delay=getattr(config, "policy_delay", 2),
+        target_policy_noise=getattr(config, "target_noise", 0.2),
+        target_noise_clip=getattr(config, "target_noise_clip", 0.5),
         seed=seed,
         device="cpu",
     )

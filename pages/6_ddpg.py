@@ -383,7 +383,8 @@ st.markdown(
     "things: two critics and the smaller of their targets (*clipped double Q*), actor and "
     "target updates only every second critic update (*delayed policy updates*), and noise "
     "added to μ′(s′) in the target (*target policy smoothing*). Watch the critic-vs-return "
-    "chart above: is the blue line above the orange one?"
+    "chart above: is the blue line above the orange one? Lesson 8 trains TD3 beside DDPG "
+    "on a MuJoCo cart-pole, so you can see what the three changes do."
 )
 experiments_section("ddpg")
 checkpoint_panel("ddpg")

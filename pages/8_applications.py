@@ -16,6 +16,7 @@ from ddpg_core.ui.links import link_choice, settings_link
 require_app_navigation()
 
 KEY = "apps.ddpg"
+LEARNERS = ("ddpg", "td3")  # TD3: ddpg_core/agents/td3.py, the end of this page
 APPLICATIONS = (
     (
         "Robotics control",
@@ -81,6 +82,13 @@ APPLICATIONS = (
         "(supervised) problem rather than control.",
     ),
 )
+TARGETS = {  # each learner's critic target and target update
+    "ddpg": r"y_i = r_i + \gamma\,(1 - d_i)\,Q'\!\left(s_{i+1}, \mu'(s_{i+1})\right), \qquad"
+    r"\theta' \leftarrow \tau\,\theta + (1 - \tau)\,\theta'",
+    "td3": r"y_i = r_i + \gamma\,(1 - d_i) \min_{j=1,2} Q'_j\!\left(s_{i+1}, \tilde a_{i+1}\right),"
+    r"\ \tilde a_{i+1} = \mu'(s_{i+1}) + \operatorname{clip}(\varepsilon, -c, c), \ "
+    r"\theta' \leftarrow \tau\,\theta + (1 - \tau)\,\theta' \text{ every } d \text{ updates}",
+}
 REWARD_MAX = {  # the largest reward one step can give
     "InvertedPendulum-v5": 1.0,  # +1 while the pole is up
     "InvertedDoublePendulum-v5": 10.0,  # the alive bonus, minus penalties >= 0
@@ -91,12 +99,13 @@ TASKS = {
         "A cart on a rail with a pole on a hinge. Observation: cart position, pole angle and "
         "their velocities (4 numbers). Action: the force on the cart, in [−3, 3]. Reward: +1 "
         "for every step the pole stays within 0.2 rad of upright; the episode ends when it "
-        "falls, or after 1,000 steps, so 1,000 is the best return. With the fast preset DDPG "
-        "first balances it for all 1,000 steps after about 6,000 steps (some 15 s of training "
-        "here). Then it loses the balance at some evaluations and regains it: in our runs "
-        "(seeds 0 to 3, 20,000 steps, BENCHMARKS.md) every seed fell back at least once, to "
-        "returns between 44 and 322, and the evaluations at 20,000 steps were 229, 95, 1,000 "
-        "and 52. The end of the page looks at why."
+        "falls, or after 1,000 steps, so 1,000 is the best return. In our runs with the fast "
+        "preset (seeds 0 to 3, 20,000 steps, evaluated every 2,000 as here; BENCHMARKS.md), "
+        "DDPG first balanced it for all 1,000 steps after 6,000 to 8,000 steps (15 to 25 s of "
+        "training here), then lost the balance at some later evaluation and regained it: "
+        "every seed fell back at least once, to returns between 88 and 129. TD3 took 8,000 to "
+        "12,000 steps (25 to 45 s) to first balance it, and no seed fell back after that. "
+        "The end of the page looks at why."
     ),
     "InvertedDoublePendulum-v5": (
         "Two poles stacked on a cart (9 observations, 1 action in [−1, 1]). Reward: 10 per "
@@ -130,21 +139,30 @@ st.header("The paper's test bed: a MuJoCo robot, learning live")
 st.markdown(
     "Lillicrap et al. tested DDPG on more than 20 simulated physics tasks in the MuJoCo "
     "engine, with the same algorithm and settings for all. Here the same DDPG as in the "
-    "previous lessons (*fast* preset) learns one of them; the pictures come from MuJoCo's "
-    "own renderer."
-)
-st.latex(
-    r"y_i = r_i + \gamma\,(1 - d_i)\,Q'\!\left(s_{i+1}, \mu'(s_{i+1})\right), \qquad"
-    r"\theta' \leftarrow \tau\,\theta + (1 - \tau)\,\theta'"
+    "previous lessons (*fast* preset) learns one of them, or TD3, DDPG with the three "
+    "changes explained at the end of this page, with the same preset; the pictures come "
+    "from MuJoCo's own renderer."
 )
 link_choice("env", "apps.env", MUJOCO_IDS)
-env_id = st.selectbox(
+link_choice("learner", "apps.learner", LEARNERS)
+task_column, learner_column = st.columns([3, 2])
+env_id = task_column.selectbox(
     "Task",
     MUJOCO_IDS,
     key="apps.env",
     help="Changing the task starts a new agent: the networks' sizes depend on the task.",
 )
+algo = learner_column.radio(
+    "Learner",
+    LEARNERS,
+    key="apps.learner",
+    format_func=lambda name: get_algo(name).title,
+    horizontal=True,
+    help="TD3 is DDPG with three changes, explained at the end of this page. Changing the "
+    "learner starts a new agent, with the same fast preset.",
+)
 settings_link()
+st.latex(TARGETS[algo])
 st.markdown(TASKS[env_id])
 
 
@@ -162,7 +180,13 @@ def show_frame(trainer: Trainer) -> None:
     st.image(image, caption="The robot now, as it trains (exploration noise on)")
 
 
-build = recipe("ddpg", env_id, eval_every=2000, eval_episodes=3)
+build = recipe(algo, env_id, eval_every=2000, eval_episodes=3)
+
+
+TD3_CRITIC = (
+    " TD3 has two critics; blue is the first, Q₁, the one its actor climbs. Both regress on "
+    "a target that takes the smaller of the two target critics."
+)
 
 
 def value_ceiling(config) -> float:
@@ -189,10 +213,18 @@ def render(trainer: Trainer) -> None:
         "overestimating critic lifts orange a little too). Dashed: no state can be worth more "
         f"than the largest reward per step forever, {REWARD_MAX[env_id]:g} / (1 − γ). Blue above "
         "orange, or above the dashed line, is overestimation."
+        + TD3_CRITIC
+        * (trainer.algo.name == "td3")
     )
 
 
-live_trainer(KEY, build, get_algo("ddpg").config("fast"), render, settings={"environment": env_id})
+live_trainer(
+    KEY,
+    build,
+    get_algo(algo).config("fast"),
+    render,
+    settings={"environment": env_id, "learner": get_algo(algo).title},
+)
 
 st.subheader("Watch the current policy")
 st.markdown(
@@ -229,15 +261,12 @@ st.markdown(
     "γ = 0.98 (the dashed line on the critic's chart above). The critic is not told this."
 )
 st.markdown(
-    "In our runs with this page's settings (seeds 0 and 1, 20,000 steps, evaluated every "
-    "1,000 steps rather than 2,000), once the pole was balanced the critic's mean Q over the "
-    "greedy episodes' states climbed above 50, to at "
-    "most 74 (seed 0) and 71 (seed 1), while the discounted return those episodes collected "
-    "was about 50: the critic **overestimates**. On seed 1 the largest overestimate (71 at "
-    "8,000 steps) came just before the balance was lost (a return of 94 at 9,000); on seed "
-    "0 the balance held, but for one evaluation of 863, until the return fell to 229 at "
-    "20,000. Two runs do not prove a cause, but it fits what Fujimoto et al. (2018) "
-    "describe."
+    "In our runs with this page's settings (seeds 0 to 3, 20,000 steps), once the pole was "
+    "balanced the mean Q of DDPG's critic over the greedy episodes' states rose above 50 "
+    "on every seed, to at most 163, 65, 69 and 151, while the discounted return those episodes "
+    "collected was about 50: the critic **overestimates**. Every seed also lost the balance "
+    "at least once after first reaching 1,000. Four runs do not prove a cause, but it fits "
+    "what Fujimoto et al. (2018) describe."
 )
 st.markdown(
     "Why would the critic overestimate? The actor climbs the critic's slope, so it is drawn "
@@ -262,6 +291,15 @@ st.markdown(
     "$\\tilde\\sigma = 0.2$, $c = 0.5$): the target averages Q over nearby actions, so "
     "a narrow spike in the critic cannot be exploited.\n\n"
     "In their experiments TD3 matched or outperformed DDPG and the other methods they "
-    "compared on the MuJoCo tasks they tried. This course's agent is DDPG, with none of "
-    "these three changes: the learn-lose-regain pattern above is there to see."
+    "compared on the MuJoCo tasks they tried."
+)
+st.markdown(
+    "Pick **TD3** under *Learner* above and train again. In our runs (the same settings, "
+    "seeds 0 to 3), TD3's first critic stayed at or below 53 throughout, close to the return "
+    "it estimates (about 50), and before the pole was balanced it sat below that return: "
+    "the smaller of two estimates errs low rather than high. TD3 took longer to first "
+    "balance the pole (8,000 to 12,000 steps against DDPG's 6,000 to 8,000) and then kept "
+    "it at 1,000 at every later evaluation, where DDPG lost it on every seed. The other "
+    "lessons teach DDPG itself; TD3 is written as DDPG with these three changes, each named "
+    "where it happens (`ddpg_core/agents/td3.py`)."
 )

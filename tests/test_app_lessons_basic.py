@@ -178,6 +178,18 @@ def test_lesson7_renders_mujoco_and_trains():
     assert not is_blank(shared_frames("Reacher-v5").frame(np.zeros(4)))
 
 
+def test_lesson7_trains_td3_beside_ddpg_on_the_same_task():
+    at = _open("8_applications.py")
+    assert at.radio(key="apps.learner").value == "ddpg"
+    _ok(at.button(key="apps.ddpg.step").click().run())
+    _ok(at.radio(key="apps.learner").set_value("td3").run())
+    assert "learner" in at.info[0].value and "step 0" in at.info[0].value  # a new agent
+    _ok(at.button(key="apps.ddpg.step").click().run())
+    trainer = at.session_state["live_trainer.apps.ddpg"].trainer
+    assert trainer.algo.name == "td3" and trainer.steps == 200
+    assert trainer.config == get_algo("td3").config("fast")
+
+
 def test_lesson7_trainer_evaluates_on_mujoco_observations():
     """MuJoCo observations are float64; the greedy evaluation (every 2000 steps) must take them."""
     trainer = Trainer(

@@ -45,7 +45,7 @@ LINKS = {
         "env": "ddpg_core/CartPoleBalance-v0", "variants": "ddpg,hard-copy", "seeds": "3",
         "custom": "tau=0.01", "steps": "2000", "target_copy_every": "500",
     },
-    "8_applications": {"env": "InvertedPendulum-v5"},
+    "8_applications": {"env": "InvertedPendulum-v5", "learner": "td3"},
 }  # fmt: skip
 NAMES = {name: set(link) | ({"tau"} if name == "6_ddpg" else set()) for name, link in LINKS.items()}
 

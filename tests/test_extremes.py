@@ -68,9 +68,11 @@ def test_extreme_ddpg_configs_train_a_chunk_without_raising(changes):
         ("qlearning", dict(alpha=1.0, gamma=1.0, obs_bins=(2, 2), n_action_bins=2)),
         ("qlearning", dict(obs_bins=(100, 100), n_action_bins=101, init_q=1e6)),
         ("dpg", dict(actor_lr=1.0, critic_lr=1.0, gamma=1.0, sigma=5.0)),
+        ("td3", dict(actor_lr=1.0, critic_lr=1.0, gamma=1.0, target_noise=5.0, policy_delay=100)),
+        ("td3", dict(target_noise=0.0, target_noise_clip=0.0, batch_size=1, buffer_size=1)),
     ],
 )
-def test_extreme_value_based_and_dpg_configs_run(algo, changes):
+def test_extreme_value_based_dpg_and_td3_configs_run(algo, changes):
     trainer = Trainer(algo, get_algo(algo).config(**changes), "Pendulum-v1", eval_every=100,
                       eval_episodes=1)  # fmt: skip
     trainer.run(steps=150)

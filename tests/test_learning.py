@@ -47,6 +47,14 @@ def test_ddpg_cart_preset_balances_the_pymunk_cart_pole_within_10000_steps(seed)
     assert steps is not None
 
 
+@pytest.mark.parametrize("seed", [0, 1])
+def test_td3_cart_preset_balances_the_pymunk_cart_pole_within_10000_steps(seed):
+    """TD3's cart preset on the balance task (bench/learning.py td3-cart-balance)."""
+    threshold = solve_threshold(BALANCE_ID)
+    steps = steps_to_reach("td3", BALANCE_ID, threshold, 10_000, seed, preset="cart")
+    assert steps is not None
+
+
 def test_dqn_beats_minus_400_on_binned_pendulum_within_30000_steps():
     assert steps_to_reach("dqn", "Pendulum-v1", -400, 30_000, eval_every=1_000)
 

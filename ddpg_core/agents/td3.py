@@ -70,8 +70,14 @@ class TD3Config(DDPGConfig):
             raise ConfigError("TD3 needs its target networks: target_networks must be true")
 
 
-#: DDPG's fast and cart presets, with TD3's three changes at the paper's d, sigma~ and c.
-PRESETS: dict[str, dict] = {name: dict(DDPG_PRESETS[name]) for name in ("fast", "cart")}
+PRESETS: dict[str, dict] = {
+    # DDPG's fast preset, with TD3's three changes at the paper's d, sigma~ and c.
+    "fast": dict(DDPG_PRESETS["fast"]),
+    # DDPG's cart preset with the actor following every critic update (d = 1) at half
+    # DDPG's actor rate: of the settings tried on the balance task (BENCHMARKS.md, "TD3 on
+    # the cart"), the one that solved soonest and then held; d = 2 solved too slowly there.
+    "cart": dict(DDPG_PRESETS["cart"], policy_delay=1, actor_lr=5e-4),
+}
 
 
 class TD3Agent(DDPGAgent):

@@ -52,5 +52,11 @@ def test_lesson7_mujoco_frame_and_a_training_step(app):
     loaded = "img => img.complete && img.naturalWidth > 0"  # the element comes before its bytes
     app.page.wait_for_function(loaded, arg=frame.element_handle(), timeout=30_000)
     assert frame.evaluate("img => img.naturalWidth") == 480
+    app.page.get_by_text("TD3 (twin delayed DDPG)", exact=True).click()  # the Learner radio
+    _expect_metric(app, "Env steps", "0")  # a new agent
+    expect(app.page.get_by_text("You changed learner")).to_be_visible(timeout=30_000)
+    app.page.get_by_role("button", name="Step", exact=True).click()
+    _expect_metric(app, "Env steps", "200")
+    assert "learner=td3" in app.page.url
     app.assert_no_exception()
     app.shot("lesson7-applications")
