@@ -19,7 +19,7 @@ import time
 from dataclasses import dataclass, field, replace
 
 from ddpg_core.agents import get_algo
-from ddpg_core.config import parse_overrides
+from ddpg_core.config import ConfigError, parse_overrides
 from ddpg_core.envs import BALANCE_ID, SWINGUP_ID
 from ddpg_core.evaluation import first_solved, solve_threshold
 from ddpg_core.nets import set_torch_threads
@@ -42,29 +42,27 @@ class Task:
 HOLD_TOLERANCE = 0.1  # "stays within 10 % of the threshold"
 
 
+def cart_tasks(algo: str) -> dict[str, Task]:
+    """Issue 17's targets for ``algo`` with its cart preset: balance solved within 10k steps
+    on 5/5 seeds, then within 10 % for 10k on 4/5; swing-up solved within 50k on 4/5."""
+    seeds = (0, 1, 2, 3, 4)
+    return {
+        f"{algo}-cart-balance": Task(
+            algo, BALANCE_ID, 20_000, seeds, preset="cart", within=10_000, hold=10_000
+        ),
+        f"{algo}-cart-swingup": Task(
+            algo, SWINGUP_ID, 50_000, seeds, preset="cart", within=50_000, eval_every=2_500
+        ),
+    }
+
+
 TASKS = {
     "ddpg-pendulum": Task("ddpg", "Pendulum-v1", 6_000, (0, 1, 2, 3, 4)),
     "ddpg-paper-pendulum": Task(
         "ddpg", "Pendulum-v1", 30_000, (0,), preset="paper", eval_every=2_000
     ),
-    # issue 17's targets: solved within 10k steps on 5/5, then within 10 % for 10k on 4/5
-    "ddpg-cart-balance": Task(
-        "ddpg", BALANCE_ID, 20_000, (0, 1, 2, 3, 4), preset="cart", within=10_000, hold=10_000
-    ),
-    # ... and solved within 50k steps on 4/5
-    "ddpg-cart-swingup": Task(
-        "ddpg",
-        SWINGUP_ID,
-        50_000,
-        (0, 1, 2, 3, 4),
-        preset="cart",
-        within=50_000,
-        eval_every=2_500,
-    ),
-    # TD3 (ddpg_core/agents/td3.py) with the same preset, against the same targets
-    "td3-cart-balance": Task(
-        "td3", BALANCE_ID, 20_000, (0, 1, 2, 3, 4), preset="cart", within=10_000, hold=10_000
-    ),
+    **cart_tasks("ddpg"),
+    **cart_tasks("td3"),  # TD3 (ddpg_core/agents/td3.py), its own cart preset
     # lesson 3: does a table learn the binned cart? (3 x 6 x 8 x 12 cells over x, x_dot,
     # theta, theta_dot within the balance task's limits, 3 forces: -10, 0, +10 N)
     "qlearning-cart-balance": Task(
@@ -173,7 +171,10 @@ def main(argv: list[str]) -> None:
         task = TASKS[name]
         if args.overrides:
             config_cls = get_algo(task.algo).config_cls
-            changes = {**task.changes, **parse_overrides(config_cls, args.overrides)}
+            try:
+                changes = {**task.changes, **parse_overrides(config_cls, args.overrides)}
+            except ConfigError as err:
+                parser.error(str(err))
             task = replace(task, changes=changes)
         seeds, steps = args.seeds or task.seeds, args.steps or task.steps
         print(

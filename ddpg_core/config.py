@@ -55,7 +55,9 @@ def field_help(config_cls: type) -> dict[str, str]:
 
 
 def _field_types(config_cls: type) -> dict[str, Any]:
-    return typing.get_type_hints(config_cls)
+    """Field name -> type, for the dataclass fields only (not ClassVars such as LIVE)."""
+    hints = typing.get_type_hints(config_cls)
+    return {f.name: hints[f.name] for f in dataclasses.fields(config_cls)}
 
 
 def parse_value(config_cls: type, key: str, text: str) -> Any:

@@ -54,7 +54,9 @@ def test_diverged_run_is_reported(tmp_path, capsys):
         (["train", "--steps", "many"], "invalid positive_int value"),
         (["train", "--set", "tau=1.5"], r"tau must be in \(0, 1\]; got 1.5"),
         (["train", "--set", "tau"], "--set expects key=value"),
-        (["train", "--set", "taus=0.1"], "unknown setting 'taus'"),
+        (["train", "--set", "taus=0.1"], "unknown setting 'taus'; known settings: actor_lr, "),
+        (["train", "--set", "LIVE=tau"], "unknown setting 'LIVE'"),  # a ClassVar, not a field
+        (["train", "--algo", "td3", "--set", "policy_delay=0"], r"policy_delay must be in \[1"),
         (["train", "--set", "batch_size=big"], "batch_size expects a whole number"),
         (["train", "--set", "hidden_sizes=a,b"], "hidden_sizes expects comma-separated"),
         (["train", "--set", "noise=pink"], "noise must be one of ou, gaussian"),
