@@ -75,7 +75,8 @@ PRESETS: dict[str, dict] = {
     "fast": dict(DDPG_PRESETS["fast"]),
     # DDPG's cart preset with the actor following every critic update (d = 1) at half
     # DDPG's actor rate: of the settings tried on the balance task (BENCHMARKS.md, "TD3 on
-    # the cart"), the one that solved soonest and then held; d = 2 solved too slowly there.
+    # the cart"), the one that solved on every seed and then held on the most; with d = 2
+    # it solved too slowly there.
     "cart": dict(DDPG_PRESETS["cart"], policy_delay=1, actor_lr=5e-4),
 }
 
