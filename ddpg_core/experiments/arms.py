@@ -39,6 +39,12 @@ class SeedRun:
     diverged: bool
 
 
+#: Every (arm, seed) run this process has trained, by everything that decides its numbers.
+#: A run is seeded, so the same key gives the same SeedRun: a lesson's default arm, shared
+#: by several of its experiments and by every learner of a class on one server, trains once.
+_TRAINED: dict[tuple, SeedRun] = {}
+
+
 def train_arms(
     arms: Sequence[Arm],
     seeds: Sequence[int],
@@ -50,23 +56,33 @@ def train_arms(
     stop_when_solved: bool = False,
 ) -> dict[str, list[SeedRun]]:
     """Train every arm on every seed for ``steps`` env steps (evaluating every
-    ``eval_every``); with ``stop_when_solved`` a run stops at its first solved evaluation."""
+    ``eval_every``); with ``stop_when_solved`` a run stops at its first solved evaluation.
+    A run trained before in this process with the same settings is not trained again."""
     total, done = len(arms) * len(seeds) * steps, 0
     out: dict[str, list[SeedRun]] = {}
     for arm in arms:
-        config = get_algo(arm.algo).config(arm.preset, **arm.changes)
         for seed in seeds:
-            trainer = Trainer(arm.algo, config, arm.env_id, seed, eval_every=eval_every,
-                              eval_episodes=eval_episodes)  # fmt: skip
-            while trainer.steps < steps and not trainer.diverged:
-                trainer.run(steps=min(eval_every, steps - trainer.steps))
-                progress((done + trainer.steps) / total, f"{arm.label}, seed {seed}")
-                if stop_when_solved and trainer.solved_eval():
-                    break
+            key = (_settings(arm), seed, steps, eval_every, eval_episodes, stop_when_solved)
+            if key not in _TRAINED:
+                trainer = Trainer(arm.algo, get_algo(arm.algo).config(arm.preset, **arm.changes),
+                                  arm.env_id, seed, eval_every=eval_every,
+                                  eval_episodes=eval_episodes)  # fmt: skip
+                while trainer.steps < steps and not trainer.diverged:
+                    trainer.run(steps=min(eval_every, steps - trainer.steps))
+                    progress((done + trainer.steps) / total, f"{arm.label}, seed {seed}")
+                    if stop_when_solved and trainer.solved_eval():
+                        break
+                _TRAINED[key] = _seed_run(trainer)
             done += steps
-            out.setdefault(arm.label, []).append(_seed_run(trainer))
+            progress(done / total, f"{arm.label}, seed {seed}")
+            out.setdefault(arm.label, []).append(_TRAINED[key])
     progress(1.0, "done")
     return out
+
+
+def _settings(arm: Arm) -> tuple:
+    """What decides an arm's runs (not its label): algorithm, preset, changes, environment."""
+    return (arm.algo, arm.preset, repr(sorted(arm.changes.items())), arm.env_id)
 
 
 @dataclass(frozen=True)

@@ -64,11 +64,12 @@ def experiment(
     expected: int,
     why: str,
     seeds: Sequence[int] = SEEDS,
+    seconds: float = 50,
 ) -> Experiment:
     return Experiment(
         key=f"ddpg.{key}", lesson="ddpg", question=question, outcomes=OUTCOMES,
         settings=f"{change.label}: {settings(seeds)}", run=against_default(change, why, seeds),
-        expected=expected, seconds=50,
+        expected=expected, seconds=seconds,
     )  # fmt: skip
 
 
@@ -116,6 +117,7 @@ EXPERIMENTS: tuple[Experiment, ...] = (
         "changes between updates vary its behaviour too. On tasks that start from one "
         "state, or need a specific sequence of actions to find any reward, no noise "
         "means no exploration.",
+        seconds=20,  # both arms solve early (tests/test_experiments.py: 19 s here)
     ),
     experiment(
         "no_replay",
@@ -130,5 +132,6 @@ EXPERIMENTS: tuple[Experiment, ...] = (
         "what regression needs, and reuses each transition many times. (Replay is "
         "allowed because DDPG is off-policy: its critic's target does not depend on the "
         "policy that collected the data.)",
+        seconds=40,
     ),
 )

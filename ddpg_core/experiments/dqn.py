@@ -94,6 +94,6 @@ EXPERIMENTS: tuple[Experiment, ...] = (
         settings=_settings("the same DQN without replay (a batch of one, learning from step 1)"),
         run=run_no_replay,
         expected=2,
-        seconds=30,
+        seconds=45,
     ),
 )

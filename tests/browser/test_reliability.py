@@ -11,6 +11,7 @@ from pathlib import Path
 
 import pytest
 from conftest import ARTIFACTS, App, full_screenshot, metric, open_page, wait_idle
+from playwright.sync_api import expect
 
 from bench.appserver import children
 from bench.load_test import listening_pid, loopback_port
@@ -140,7 +141,7 @@ def test_a_killed_trainer_process_is_reported_and_reset_recovers(app: App):
     for trainer in children(server):  # every trainer process of the server, mid-run
         os.kill(trainer, signal.SIGKILL)
     gone = app.page.get_by_text("worker process ended", exact=False)
-    gone.wait_for(timeout=20_000)
+    expect(gone).to_have_count(1, timeout=20_000)  # once, after a rerun's stale copy has gone
     assert "Press Reset" in gone.inner_text()
     assert app.page.get_by_role("button", name="Train", exact=True).is_disabled()
     app.assert_no_exception()
