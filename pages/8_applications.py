@@ -85,9 +85,10 @@ APPLICATIONS = (
 TARGETS = {  # each learner's critic target and target update
     "ddpg": r"y_i = r_i + \gamma\,(1 - d_i)\,Q'\!\left(s_{i+1}, \mu'(s_{i+1})\right), \qquad"
     r"\theta' \leftarrow \tau\,\theta + (1 - \tau)\,\theta'",
-    "td3": r"y_i = r_i + \gamma\,(1 - d_i) \min_{j=1,2} Q'_j\!\left(s_{i+1}, \tilde a_{i+1}\right),"
-    r"\ \tilde a_{i+1} = \mu'(s_{i+1}) + \operatorname{clip}(\varepsilon, -c, c), \ "
-    r"\theta' \leftarrow \tau\,\theta + (1 - \tau)\,\theta' \text{ every } d \text{ updates}",
+    "td3": r"\begin{gathered} y_i = r_i + \gamma\,(1 - d_i) \min_{j=1,2} Q'_j\!\left(s_{i+1},"
+    r"\tilde a_{i+1}\right), \\ \tilde a_{i+1} = \mu'(s_{i+1})"
+    r"+ \operatorname{clip}(\varepsilon, -c, c), \\ \theta' \leftarrow \tau\,\theta"
+    r"+ (1 - \tau)\,\theta' \text{ every } d \text{ critic updates} \end{gathered}",
 }
 REWARD_MAX = {  # the largest reward one step can give
     "InvertedPendulum-v5": 1.0,  # +1 while the pole is up
