@@ -141,16 +141,17 @@ def test_train_runs_in_the_background_and_pause_stops_it(ddpg):
     assert not ddpg.button(key="ddpg.train").disabled
 
 
-def test_drawing_never_waits_for_training(ddpg):
+def test_the_page_draws_while_its_run_trains(ddpg):
+    """Each turn brings the replica up to a worker that went on training in between (that the
+    worker answers between two chunks is tests/test_pool.py's; how fast, bench/ws_load.py's)."""
     ddpg.button(key="ddpg.train").click().run()
     run = ddpg.session_state["live_trainer.ddpg"]
-    _trained(run, 300)
-    for _ in range(5):
-        asked = time.monotonic()
+    seen = [_trained(run, 300)]
+    for _ in range(3):
+        seen.append(_trained(run, seen[-1] + 50))
         with run.turn() as trainer:
-            assert trainer.steps >= 300
-        assert time.monotonic() - asked < 0.5
-        time.sleep(0.15)
+            assert trainer.steps == seen[-1] and run.running
+    assert seen == sorted(set(seen))
     ddpg.button(key="ddpg.pause").click().run()
     assert not run.error
 

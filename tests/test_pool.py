@@ -1,6 +1,7 @@
 """Trainers in worker processes (``ddpg_core.pool``): same numbers, fair turns, failures."""
 
 import os
+import pickle
 import signal
 import time
 
@@ -8,7 +9,7 @@ import numpy as np
 import pytest
 
 from ddpg_core.agents import get_algo
-from ddpg_core.pool import ORPHAN_S, Pool, RemoteError, WorkerGoneError
+from ddpg_core.pool import ORPHAN_S, Pool, RemoteError, WorkerGoneError, _Server
 from ddpg_core.snapshot import apply, mark
 from ddpg_core.trainer import recipe
 
@@ -97,3 +98,46 @@ def test_a_killed_worker_fails_its_runs_and_a_fresh_one_takes_its_place(pool):
             time.sleep(0.1)
     again = pool.open(QLEARN, config)
     assert again.worker.process.pid != pid and again.call("step", 5) == 5
+
+
+class _Page:
+    """A worker's pipe, in-process: the page's requests wait in ``inbox``."""
+
+    def __init__(self, events: list[str]) -> None:
+        self.events, self.inbox = events, []
+
+    def poll(self, timeout: float) -> bool:
+        return bool(self.inbox)
+
+    def recv_bytes(self) -> bytes:
+        return self.inbox.pop(0)
+
+    def send_bytes(self, data: bytes) -> None:
+        self.events.append(f"answer {pickle.loads(data)[0]}")
+
+
+class _Job:
+    """Trains in chunks; during its 2nd the page asks for a sync, and its 4th is its last."""
+
+    def __init__(self, page: _Page) -> None:
+        self.page, self.chunks = page, 0
+
+    def run(self, budget_s: float) -> int:
+        self.chunks += 1
+        self.page.events.append("chunk")
+        if self.chunks == 2:
+            self.page.inbox.append(pickle.dumps((7, 0, "sync", ({}, True))))
+        if self.chunks == 4:
+            raise KeyboardInterrupt  # ends the worker's loop, as a signal would
+        return 1
+
+
+def test_the_worker_answers_a_page_between_two_chunks_of_training():
+    events: list[str] = []
+    page = _Page(events)
+    server = _Server(page, slice_s=1.0)
+    server._do_build(0, lambda config: _Job(page), None, lambda trainer, since: {})
+    server._do_start(0)
+    with pytest.raises(KeyboardInterrupt):
+        server.loop()
+    assert events == ["chunk", "chunk", "answer 7", "chunk", "chunk"]

@@ -175,21 +175,30 @@ class DDPGAgent(Agent):
         #               theta^Q' <- theta^Q, theta^mu' <- theta^mu".
         self.actor_targ = copy.deepcopy(self.actor).requires_grad_(False).eval()
         self.critic_targ = copy.deepcopy(self.critic).requires_grad_(False).eval()
+        self.add_critics(obs_dim, act_dim, seed)
+        critics, critic_targets = zip(*self.critic_pairs(), strict=True)
+        # Listed once, not walked at every update (BENCHMARKS.md, "What was changed after
+        # profiling"): the critics' weights to freeze, and the weights the Polyak step blends.
+        self._critic_params = [param for critic in critics for param in critic.parameters()]
+        self._targets = float_tensors(self.actor_targ, *critic_targets)
+        self._online = float_tensors(self.actor, *critics)
         self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=config.actor_lr, fused=True)
-        self.critic_opt = torch.optim.Adam(
-            self.critic.parameters(),
+        self.critic_opt = torch.optim.Adam(  # Adam is per parameter: one over several critics
+            self._critic_params,
             lr=config.critic_lr,
             weight_decay=config.critic_weight_decay,
             fused=True,
         )
-        # Listed once, not walked at every update (BENCHMARKS.md, "What was changed after
-        # profiling"): the weights the Polyak step blends, the critic's to freeze.
-        self._targets = float_tensors(self.critic_targ, self.actor_targ)
-        self._online = float_tensors(self.critic, self.actor)
-        self._critic_params = list(self.critic.parameters())
         self.noise = make_noise(config, act_dim, seed + 1)
         self.last_noise = np.zeros(act_dim)
         self.target_updates = 0  # counts C for target_copy_every (a loaded agent starts at 0)
+
+    def add_critics(self, obs_dim: int, act_dim: int, seed: int) -> None:
+        """A hook for more critics than Q (TD3's twin); DDPG has none to add."""
+
+    def critic_pairs(self) -> list[tuple[Critic, Critic]]:
+        """Each critic with its target network: DDPG's one, (Q, Q')."""
+        return [(self.critic, self.critic_targ)]
 
     # ----------------------------------------------------------------- acting
     def start_episode(self) -> None:
@@ -282,12 +291,11 @@ class DDPGAgent(Agent):
             hard_update(self._targets, self._online)
 
     def target_distance(self) -> float | None:
-        """||theta - theta'|| summed over actor and critic: how far the targets trail."""
+        """||theta - theta'|| summed over the actor and the critics: how far the targets trail."""
         if not self.config.target_networks:
             return None
-        return param_distance(self.actor, self.actor_targ) + param_distance(
-            self.critic, self.critic_targ
-        )
+        distances = [param_distance(net, target) for net, target in self.critic_pairs()]
+        return param_distance(self.actor, self.actor_targ) + sum(distances)
 
     def configure(self, config: DDPGConfig) -> None:
         """Apply live knobs (``DDPGConfig.LIVE``) to the running agent."""

@@ -25,8 +25,9 @@ and the target y copies those errors into the values of other states.
    (the paper: sigma~ = 0.2, c = 0.5; here both in units of half the action range).
 
 Everything else is DDPG's: replay, Polyak-averaged targets, Gaussian or OU exploration.
-``critic_target`` (y), ``critic_loss`` (L) and ``update`` are the only methods that
-differ; the comments "TD3 change n" mark where each change happens, and "Algorithm 1"
+``critic_target`` (y), ``critic_loss`` (L) and ``update`` are the only learning steps
+that differ (``add_critics`` and ``critic_pairs`` give DDPG the twin to build and
+update beside Q); the comments "TD3 change n" mark where each change happens, and "Algorithm 1"
 comments name the lines of the TD3 paper's pseudocode. Its noise eps comes from a
 generator seeded with the agent, so the same seed gives the same run.
 """
@@ -44,7 +45,7 @@ from ddpg_core.agents.ddpg import PRESETS as DDPG_PRESETS
 from ddpg_core.agents.ddpg import DDPGAgent, DDPGConfig
 from ddpg_core.buffers import Batch
 from ddpg_core.config import ConfigError, check_range, knob
-from ddpg_core.nets import Critic, descend, evaluating, float_tensors, frozen, param_distance
+from ddpg_core.nets import Critic, descend, evaluating, frozen
 
 
 @dataclass(frozen=True)
@@ -90,30 +91,26 @@ class TD3Agent(DDPGAgent):
 
     def __init__(self, config: TD3Config, obs_space: gym.Space, act_space: gym.Space, seed: int):
         super().__init__(config, obs_space, act_space, seed)
-        # Algorithm 1: "Initialize critic networks Q_theta1, Q_theta2 ... with random
-        #               parameters" and "target networks theta'_2 <- theta_2" (TD3 change 1).
-        twin_gen = torch.Generator().manual_seed(seed + 2)
-        obs_dim, act_dim = obs_space.shape[0], act_space.shape[0]
-        self.critic2 = Critic(
-            obs_dim, act_dim, config.hidden_sizes, twin_gen, config.critic_action_layer,
-            config.batch_norm,
-        )  # fmt: skip
-        self.critic2_targ = copy.deepcopy(self.critic2).requires_grad_(False).eval()
-        self._critic_params = [*self.critic.parameters(), *self.critic2.parameters()]
-        # one Adam over both critics: Adam is per parameter, so this is two Adams in one
-        self.critic_opt = torch.optim.Adam(
-            self._critic_params,
-            lr=config.critic_lr,
-            weight_decay=config.critic_weight_decay,
-            fused=True,
-        )
-        self._targets = float_tensors(self.critic_targ, self.actor_targ, self.critic2_targ)
-        self._online = float_tensors(self.critic, self.actor, self.critic2)
         self.smoothing = torch.Generator().manual_seed(seed + 3)
         self._low = torch.as_tensor(self.low, dtype=torch.float32)
         self._high = torch.as_tensor(self.high, dtype=torch.float32)
         self._half = torch.as_tensor(self.half_range, dtype=torch.float32)
         self.critic_updates = 0  # counts toward policy_delay (kept in checkpoints)
+
+    def add_critics(self, obs_dim: int, act_dim: int, seed: int) -> None:
+        """Algorithm 1: "Initialize critic networks Q_theta1, Q_theta2 ... with random
+        parameters" and "target networks theta'_2 <- theta_2" (TD3 change 1)."""
+        config = self.config
+        twin_gen = torch.Generator().manual_seed(seed + 2)
+        self.critic2 = Critic(
+            obs_dim, act_dim, config.hidden_sizes, twin_gen, config.critic_action_layer,
+            config.batch_norm,
+        )  # fmt: skip
+        self.critic2_targ = copy.deepcopy(self.critic2).requires_grad_(False).eval()
+
+    def critic_pairs(self) -> list[tuple[Critic, Critic]]:
+        """(Q_1, Q'_1) and (Q_2, Q'_2): DDPG builds one optimiser and one Polyak step over both."""
+        return [*super().critic_pairs(), (self.critic2, self.critic2_targ)]
 
     def update(self, batch: Batch) -> dict[str, float]:
         """One critic step; on every d-th, an actor step and the target update too."""
@@ -160,10 +157,6 @@ class TD3Agent(DDPGAgent):
         q1 = self.critic(batch.obs, batch.action)
         q2 = self.critic2(batch.obs, batch.action)
         return ((y - q1) ** 2).mean() + ((y - q2) ** 2).mean(), q1
-
-    def target_distance(self) -> float:
-        """||theta - theta'|| summed over the actor and both critics."""
-        return super().target_distance() + param_distance(self.critic2, self.critic2_targ)
 
     def state_dict(self) -> dict:
         counters = {"critic_updates": self.critic_updates, "smoothing": self.smoothing.get_state()}
