@@ -82,7 +82,8 @@ def build_parser() -> Parser:
     compare.add_argument("--steps", type=positive_int, default=6_000, help="env steps per agent")
     compare.add_argument(
         "--variant", dest="variants", action="append", default=[], metavar="VARIANT",
-        help=f"repeatable: one of {', '.join(NAMED)}, or KEY=VALUE,... changes to the fast preset",
+        help=f"repeatable: one of {', '.join(NAMED)}, or KEY=VALUE,... changes to the env's "
+        "preset (cart on the pymunk cart-poles, else fast)",
     )  # fmt: skip
     compare.add_argument("--eval-every", type=positive_int, default=500)
     compare.add_argument("--eval-episodes", type=positive_int, default=10)

@@ -29,15 +29,17 @@ from dataclasses import dataclass
 from typing import Any, ClassVar
 
 from ddpg_core.agents import get_algo
-from ddpg_core.agents.ddpg import DDPGConfig
+from ddpg_core.agents.ddpg import DDPGConfig, preset_for
 from ddpg_core.batched import BatchedDDPG, batch_key
 from ddpg_core.config import ConfigError, parse_overrides, to_dict
 from ddpg_core.evaluation import first_solved, solve_threshold
 from ddpg_core.trainer import Trainer
 
-#: name -> (what it is, its changes to the fast preset, or a preset's name)
+#: name -> (what it is, its changes to the environment's preset, or a preset's name).
+#: "{preset}" in the text is that preset's name (``preset_for``: fast, or cart on the
+#: cart-poles).
 NAMED: dict[str, tuple[str, dict[str, Any] | str]] = {
-    "ddpg": ("DDPG, the fast preset", {}),
+    "ddpg": ("DDPG, the {preset} preset", {}),
     "online-targets": ("targets are the online networks", {"target_networks": False}),
     "hard-copy": (
         "hard copy of the targets every C updates (C = 100 unless set)",
@@ -47,18 +49,23 @@ NAMED: dict[str, tuple[str, dict[str, Any] | str]] = {
     "no-replay": ("no replay: learn from the last transition", {"replay": False}),
     "small-replay": ("replay of only 1,000 transitions", {"buffer_size": 1_000}),
     "ou": (
-        "Ornstein-Uhlenbeck noise (σ = 0.1, θ = 0.15: a spread of about 0.19, twice the "
-        "Gaussian's)",
+        "Ornstein-Uhlenbeck noise at the {preset} preset's σ (θ = 0.15: a spread of about "
+        "1.9 σ, against the Gaussian's σ)",
         {"noise": "ou"},
     ),
     "gaussian": (
-        "Gaussian noise (σ = 0.1): the fast preset's own, the same as ddpg",
+        "Gaussian noise: the {preset} preset's own, the same as ddpg",
         {"noise": "gaussian"},
     ),
     "no-noise": ("no exploration noise after the random warm-up (σ = 0)", {"sigma": 0.0}),
     "gamma-0.9": ("γ = 0.9", {"gamma": 0.9}),
     "paper": ("the paper preset (400-300, τ = 0.001, OU noise, L2 on the critic)", "paper"),
 }
+
+
+def about(name: str, env_id: str) -> str:
+    """What the named variant is, on ``env_id`` (whose preset it changes)."""
+    return NAMED[name][0].format(preset=preset_for(env_id))
 
 
 @dataclass(frozen=True)
@@ -68,21 +75,21 @@ class Variant:
     about: str = ""
 
 
-def variant(text: str) -> Variant:
-    """A named variant (``NAMED``), or ``KEY=VALUE,...`` changes to the fast preset, as
-    ``train --set`` takes them. Raises ConfigError with what is wrong."""
-    algo = get_algo("ddpg")
+def variant(text: str, env_id: str = "Pendulum-v1") -> Variant:
+    """A named variant (``NAMED``), or ``KEY=VALUE,...`` changes (as ``train --set`` takes
+    them) to ``env_id``'s preset (``preset_for``). Raises ConfigError with what is wrong."""
+    algo, base = get_algo("ddpg"), preset_for(env_id)
     text = text.strip()
     if text in NAMED:
-        about, changes = NAMED[text]
-        config = algo.config(changes) if isinstance(changes, str) else algo.config(**changes)
-        return Variant(text, config, about)
+        changes = NAMED[text][1]
+        config = algo.config(changes) if isinstance(changes, str) else algo.config(base, **changes)
+        return Variant(text, config, about(text, env_id))
     if "=" not in text:
         raise ConfigError(
             f"unknown variant {text!r}: use one of {', '.join(NAMED)}, or KEY=VALUE,... changes"
         )
     changes = parse_overrides(algo.config_cls, [p for p in text.split(",") if p.strip()])
-    return Variant(text, algo.config(**changes), "changes: " + text)
+    return Variant(text, algo.config(base, **changes), f"changes to the {base} preset: {text}")
 
 
 @dataclass(frozen=True)
@@ -111,7 +118,7 @@ class Comparison:
         if not 1 <= spec.seeds <= 100:
             raise ConfigError(f"seeds must be 1 to 100; got {spec.seeds}")
         self.spec, self.config = spec, spec
-        self.variants = [variant(text) for text in spec.variants]
+        self.variants = [variant(text, spec.env_id) for text in spec.variants]
         self.steps, self.wall_s = 0, 0.0
         self.evals: dict[Key, list[dict]] = {k: [] for k in self.keys()}
         self.diverged_at: dict[Key, int | None] = dict.fromkeys(self.keys())
@@ -254,7 +261,7 @@ def _groups(spec: ComparisonSpec, variants: list[Variant]) -> list:
 
 def train_batch(spec: ComparisonSpec, members: list[Key]) -> list[tuple[Key, list, int | None]]:
     """Train one batch of ``spec`` for all its steps: what a Ray task does."""
-    group = _group(spec, [variant(text) for text in spec.variants], members)
+    group = _group(spec, [variant(text, spec.env_id) for text in spec.variants], members)
     group.run(spec.steps)
     return list(group.agent_runs())
 

@@ -16,7 +16,8 @@ messages over the worker's pipe::
 worker calls ``build(config)`` itself. Same recipe and seed, same History as anywhere else.
 Besides Trainers, a worker trains any *job* with ``run(budget_s=...)`` that returns the
 steps it did (0: nothing left to do), read by a picklable ``snapshot_fn(job, since)``
-(the Compare lesson's ``compare.Comparison`` and ``compare.snapshot``).
+(the Compare lesson's ``compare.Comparison`` and ``compare.snapshot``; a guided
+experiment's runs, ``experiments.arms.ArmRun``).
 
 **Inside a worker** one loop does everything, so no trainer is touched by two threads: it
 answers the messages on its pipe, then trains the run at the head of its queue for one

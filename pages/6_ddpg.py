@@ -7,7 +7,7 @@ import streamlit as st
 
 from ddpg_core import probe, viz
 from ddpg_core.agents import DDPGAgent, get_algo
-from ddpg_core.agents.ddpg import make_noise
+from ddpg_core.agents.ddpg import make_noise, preset_for
 from ddpg_core.envs import BALANCE_ID, SWINGUP_ID
 from ddpg_core.envs.views import ANGLE_GRIDS
 from ddpg_core.evaluation import solve_threshold
@@ -49,7 +49,6 @@ ENVS = {
     SWINGUP_ID: "Cart-pole swing-up (pymunk)",
     "InvertedPendulum-v5": "Inverted pendulum (MuJoCo)",
 }
-CART_POLES = (BALANCE_ID, SWINGUP_ID)
 PRESETS = ("fast", "cart", "paper")
 LRS = (1e-5, 3e-5, 1e-4, 3e-4, 1e-3, 3e-3, 1e-2)
 TAU = Knob("tau", options=(1e-4, 5e-4, 1e-3, 5e-3, 0.01, 0.03, 0.05, 0.1, 0.5, 1.0))
@@ -129,15 +128,10 @@ st.caption(
 
 
 # ------------------------------------------------------------------------- knobs
-def suggested_preset(env_id: str) -> str:
-    """The preset tuned for ``env_id``: cart for the cart-poles, fast for the rest."""
-    return "cart" if env_id in CART_POLES else "fast"
-
-
 def preset_for_env() -> None:
     """When the learner picks another environment, pick its preset too (the paper's stays)."""
     if st.session_state.get("ddpg.preset") != "paper":
-        st.session_state["ddpg.preset"] = suggested_preset(st.session_state["ddpg.env"])
+        st.session_state["ddpg.preset"] = preset_for(st.session_state["ddpg.env"])
 
 
 with st.sidebar:
@@ -146,9 +140,9 @@ with st.sidebar:
     env_id = st.selectbox(
         "Environment", list(ENVS), format_func=ENVS.get, key="ddpg.env", on_change=preset_for_env
     )
-    link_choice("preset", "ddpg.preset", PRESETS, suggested_preset(env_id))
+    link_choice("preset", "ddpg.preset", PRESETS, preset_for(env_id))
     preset = st.radio(
-        "Preset", PRESETS, PRESETS.index(suggested_preset(env_id)), horizontal=True,
+        "Preset", PRESETS, PRESETS.index(preset_for(env_id)), horizontal=True,
         key="ddpg.preset",
         help="fast: small networks tuned to solve Pendulum in a few seconds on a CPU. "
         "cart: the same networks with γ = 0.99, τ = 0.005, both learning rates 10⁻³, noise "

@@ -2,9 +2,9 @@
 
 import streamlit as st
 
-from ddpg_core.agents.ddpg import DDPGAgent
+from ddpg_core.agents.ddpg import DDPGAgent, preset_for
 from ddpg_core.batched import BatchedLearner
-from ddpg_core.compare import NAMED, ComparisonSpec, variant
+from ddpg_core.compare import NAMED, ComparisonSpec, about, variant
 from ddpg_core.config import ConfigError
 from ddpg_core.envs import BALANCE_ID, SWINGUP_ID
 from ddpg_core.ui import equation_beside_code
@@ -53,11 +53,11 @@ env_id = st.selectbox("Environment", list(ENVS), format_func=ENVS.get, key="comp
 link_options("variants", "compare.variants", list(NAMED), DEFAULT_VARIANTS, most=5)
 chosen = st.multiselect(
     "Variants (2 to 5)", list(NAMED), default=DEFAULT_VARIANTS,
-    format_func=lambda name: f"{name}: {NAMED[name][0]}", max_selections=5,
+    format_func=lambda name: f"{name}: {about(name, env_id)}", max_selections=5,
     key="compare.variants",
-    help="Each is lesson 6's fast preset with one change (ddpg and gaussian are the fast "
-    "preset itself; paper is the paper's preset). The first is the baseline the sentences "
-    "after a run compare against.",
+    help=f"Each is lesson 6's {preset_for(env_id)} preset with one change (lesson 6 picks "
+    "it for this environment; ddpg and gaussian are the preset itself; paper is the paper's "
+    "preset). The first is the baseline the sentences after a run compare against.",
 )  # fmt: skip
 left, right = st.columns(2)
 with left:
@@ -65,7 +65,8 @@ with left:
     seeds = st.slider("Seeds per variant", 1, 10, 5, key="compare.seeds")
     link_text("custom", "compare.custom", variant)
     custom = st.text_input(
-        "A custom variant (optional): changes to the fast preset as KEY=VALUE,...",
+        f"A custom variant (optional): changes to the {preset_for(env_id)} preset as "
+        "KEY=VALUE,...",
         placeholder="tau=0.005,sigma=0.3", key="compare.custom",
         help="Any DDPG setting by its name, as `python -m ddpg_core train --set` takes it.",
     )  # fmt: skip
@@ -88,7 +89,7 @@ texts = [f"target_copy_every={copy_every}" if n == "hard-copy" and copy_every !=
 problem = ""
 if custom.strip():
     try:
-        variant(custom)
+        variant(custom, env_id)
         texts.append(custom.strip())
     except ConfigError as err:
         problem = f"The custom variant was not added: {err}."

@@ -2,9 +2,11 @@
 
 import json
 import sys
+from dataclasses import replace
 
 import pytest
 
+from ddpg_core.agents import get_algo
 from ddpg_core.cli import main
 from ddpg_core.compare import (
     NAMED,
@@ -16,6 +18,7 @@ from ddpg_core.compare import (
     variant,
 )
 from ddpg_core.config import ConfigError
+from ddpg_core.envs import BALANCE_ID, SWINGUP_ID
 
 
 def test_every_named_variant_is_a_valid_config_and_custom_ones_are_checked():
@@ -29,6 +32,20 @@ def test_every_named_variant_is_a_valid_config_and_custom_ones_are_checked():
         variant("tau=7")
     with pytest.raises(ConfigError):
         variant("no_such_knob=1")
+
+
+def test_on_the_cart_poles_the_variants_change_the_cart_preset():
+    fast, cart = get_algo("ddpg").config("fast"), get_algo("ddpg").config("cart")
+    assert variant("ddpg").config == fast and variant("ddpg").about == "DDPG, the fast preset"
+    for env_id in (BALANCE_ID, SWINGUP_ID):
+        assert variant("ddpg", env_id).config == cart
+        assert variant("ddpg", env_id).about == "DDPG, the cart preset"
+        assert variant("gaussian", env_id).config == cart  # the preset's own noise, sigma 0.3
+        assert variant("tau-1", env_id).config == replace(cart, tau=1.0)
+        assert variant("batch_size=64", env_id).config == replace(cart, batch_size=64)
+        assert variant("paper", env_id).config == get_algo("ddpg").config("paper")
+    comparison = Comparison(ComparisonSpec(BALANCE_ID, ("ddpg", "no-noise"), seeds=1))
+    assert [v.config.gamma for v in comparison.variants] == [cart.gamma, cart.gamma]
 
 
 def test_a_comparison_reports_each_variant_and_seed_and_tau_1_equals_online_targets():

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import pytest
 
+from ddpg_core.agents import get_algo
 from ddpg_core.experiments import registry
 
 EXPERIMENTS = [e for lesson in registry().values() for e in lesson]
@@ -22,21 +23,43 @@ def test_experiment_measures_its_stated_outcome(exp):
 def test_a_run_trained_before_in_this_process_is_not_trained_again(monkeypatch):
     from ddpg_core.experiments import arms
 
-    built = []
-    real = arms.Trainer
-    monkeypatch.setattr(arms, "Trainer", lambda *a, **k: built.append(a) or real(*a, **k))
+    opened, real = [], arms._open
+    monkeypatch.setattr(arms, "_open", lambda *args: opened.append(args[1]) or real(*args))
     monkeypatch.setattr(arms, "_TRAINED", {})
     arm = arms.Arm("short", "ddpg", dict(learning_starts=50, batch_size=16))
     same = arms.Arm(
         "the same settings, named otherwise", "ddpg", dict(batch_size=16, learning_starts=50)
     )
     other = arms.Arm("learning starts later", "ddpg", dict(learning_starts=60, batch_size=16))
-    fractions: list[float] = []
-    first = arms.train_arms([arm], (0, 1), 100, lambda f, _: fractions.append(f), eval_every=50)
+    fractions: tuple[list[float], list[float]] = ([], [])
+    first = arms.train_arms([arm], (0, 1), 100, lambda f, _: fractions[0].append(f), eval_every=50)
     again = arms.train_arms(
-        [same, other], (0, 1), 100, lambda f, _: fractions.append(f), eval_every=50
+        [same, other], (0, 1), 100, lambda f, _: fractions[1].append(f), eval_every=50
     )
-    assert len(built) == 4  # seeds 0 and 1 of arm, then of other; same's came from arm's
+    assert opened == [0, 1, 0, 1]  # seeds 0 and 1 of arm, then of other; same's came from arm's
     assert again[same.label] == first[arm.label]
     assert again[other.label] != first[arm.label]
-    assert fractions[-1] == 1.0
+    for each_call in fractions:
+        assert each_call == sorted(each_call) and each_call[-1] == 1.0
+    assert fractions[1][0] >= 0.5  # half of the second call's runs were trained before
+
+
+def test_runs_train_in_the_workers_as_they_would_train_here(monkeypatch):
+    from ddpg_core.experiments import arms
+
+    monkeypatch.setattr(arms, "_TRAINED", {})
+    arm = arms.Arm("short", "ddpg", dict(learning_starts=50, batch_size=16))
+    [worker_run] = arms.train_arms([arm], (3,), 150, lambda f, _: None, eval_every=50)["short"]
+    here = arms.ArmRun(arm, 3, 150, 50, 5, False, get_algo("ddpg").config(**arm.changes))
+    while here.run(budget_s=0.01):
+        pass
+    assert worker_run == here.result and worker_run.steps == 150
+
+
+def test_a_run_that_fails_in_its_worker_stops_the_experiment_with_its_message(monkeypatch):
+    from ddpg_core.experiments import arms
+
+    monkeypatch.setattr(arms, "_TRAINED", {})
+    bad = arms.Arm("no such env", "ddpg", env_id="NoSuchEnv-v0")
+    with pytest.raises(RuntimeError, match="NoSuchEnv"):
+        arms.train_arms([bad], (0,), 100, lambda f, _: None)

@@ -41,6 +41,7 @@ import torch
 from ddpg_core.agents.base import Agent
 from ddpg_core.buffers import Batch
 from ddpg_core.config import check_choice, check_range, check_sizes, knob
+from ddpg_core.envs import BALANCE_ID, SWINGUP_ID
 from ddpg_core.exploration import ActionNoise, GaussianNoise, OrnsteinUhlenbeckNoise
 from ddpg_core.nets import (
     Actor,
@@ -145,6 +146,11 @@ def make_noise(config: DDPGConfig, size: int, seed: int | None) -> ActionNoise:
     if config.noise == "ou":
         return OrnsteinUhlenbeckNoise(size, theta=config.theta, sigma=config.sigma, seed=seed)
     return GaussianNoise(size, sigma=config.sigma, seed=seed)
+
+
+def preset_for(env_id: str) -> str:
+    """The preset tuned for ``env_id``: ``cart`` for the pymunk cart-poles, else ``fast``."""
+    return "cart" if env_id in (BALANCE_ID, SWINGUP_ID) else "fast"
 
 
 class DDPGAgent(Agent):

@@ -3,17 +3,27 @@
 Most experiments compare a lesson's default with one change, over the same seeds:
 ``train_arms`` runs every (arm, seed) with the ordinary ``Trainer`` and evaluation, and
 the helpers below turn the runs into the sentences and table rows a ``Result`` shows.
+
+The runs train side by side in the worker processes of ``ddpg_core.pool``, as jobs that
+take turns with the class's live trainers; the caller (the web server's process, when a
+learner presses "Run the experiment") only waits for them and reports their progress.
 """
 
 from __future__ import annotations
 
 import statistics
-from collections.abc import Sequence
+import time
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from functools import partial
+from typing import Any
 
 from ddpg_core.agents import get_algo
 from ddpg_core.experiments import Progress
+from ddpg_core.pool import RemoteRun, default_pool
 from ddpg_core.trainer import Trainer
+
+POLL_S = 0.25  # how often the caller asks the workers how far the runs are
 
 
 @dataclass(frozen=True)
@@ -45,6 +55,36 @@ class SeedRun:
 _TRAINED: dict[tuple, SeedRun] = {}
 
 
+class ArmRun:
+    """One (arm, seed) run as a worker's job (``ddpg_core.pool``): it trains in chunks that
+    end at each evaluation, and stops after ``steps``, at divergence, or (with
+    ``stop_when_solved``) at its first solved evaluation; ``result`` is then its SeedRun."""
+
+    def __init__(self, arm: Arm, seed: int, steps: int, eval_every: int, eval_episodes: int,
+                 stop_when_solved: bool, config: Any) -> None:  # fmt: skip
+        self.trainer = Trainer(arm.algo, config, arm.env_id, seed, eval_every=eval_every,
+                               eval_episodes=eval_episodes)  # fmt: skip
+        self.steps, self.stop_when_solved = steps, stop_when_solved
+        self.result: SeedRun | None = None
+
+    def run(self, budget_s: float) -> int:
+        """Train for about ``budget_s`` seconds, up to the next evaluation; 0 once finished."""
+        if self.result is not None:
+            return 0
+        trainer = self.trainer
+        to_eval = trainer.eval_every - trainer.steps % trainer.eval_every
+        done = trainer.run(steps=min(to_eval, self.steps - trainer.steps), budget_s=budget_s)
+        solved = self.stop_when_solved and trainer.solved_eval() is not None
+        if trainer.steps >= self.steps or trainer.diverged or solved:
+            self.result = _seed_run(trainer)
+        return max(done, 1)
+
+
+def arm_snapshot(job: ArmRun, since: Any) -> dict[str, Any]:
+    """What the caller needs of a job: its steps so far, and its SeedRun once finished."""
+    return {"steps": job.trainer.steps, "result": job.result}
+
+
 def train_arms(
     arms: Sequence[Arm],
     seeds: Sequence[int],
@@ -57,27 +97,54 @@ def train_arms(
 ) -> dict[str, list[SeedRun]]:
     """Train every arm on every seed for ``steps`` env steps (evaluating every
     ``eval_every``); with ``stop_when_solved`` a run stops at its first solved evaluation.
-    A run trained before in this process with the same settings is not trained again."""
-    total, done = len(arms) * len(seeds) * steps, 0
+    A run trained before in this process with the same settings is not trained again.
+    ``RuntimeError`` (with the worker's message) if a run fails."""
+    options = (steps, eval_every, eval_episodes, stop_when_solved)
+    wanted = [(arm, seed, (_settings(arm), seed, *options)) for arm in arms for seed in seeds]
+    todo = {key: (arm, seed) for arm, seed, key in wanted if key not in _TRAINED}
+    runs: dict[tuple, RemoteRun] = {}
+    try:
+        for key, (arm, seed) in todo.items():
+            runs[key] = _open(arm, seed, options)
+        names = {key: f"{arm.label}, seed {seed}" for key, (arm, seed) in todo.items()}
+        trained_before, total = (len(wanted) - len(todo)) * steps, len(wanted) * steps
+        _wait(runs, names, steps, lambda done, now: progress((trained_before + done) / total, now))
+    finally:
+        for run in runs.values():
+            run.close()
     out: dict[str, list[SeedRun]] = {}
-    for arm in arms:
-        for seed in seeds:
-            key = (_settings(arm), seed, steps, eval_every, eval_episodes, stop_when_solved)
-            if key not in _TRAINED:
-                trainer = Trainer(arm.algo, get_algo(arm.algo).config(arm.preset, **arm.changes),
-                                  arm.env_id, seed, eval_every=eval_every,
-                                  eval_episodes=eval_episodes)  # fmt: skip
-                while trainer.steps < steps and not trainer.diverged:
-                    trainer.run(steps=min(eval_every, steps - trainer.steps))
-                    progress((done + trainer.steps) / total, f"{arm.label}, seed {seed}")
-                    if stop_when_solved and trainer.solved_eval():
-                        break
-                _TRAINED[key] = _seed_run(trainer)
-            done += steps
-            progress(done / total, f"{arm.label}, seed {seed}")
-            out.setdefault(arm.label, []).append(_TRAINED[key])
+    for arm, _, key in wanted:
+        out.setdefault(arm.label, []).append(_TRAINED[key])
     progress(1.0, "done")
     return out
+
+
+def _open(arm: Arm, seed: int, options: tuple) -> RemoteRun:
+    config = get_algo(arm.algo).config(arm.preset, **arm.changes)  # a bad arm fails here
+    run = default_pool().open(partial(ArmRun, arm, seed, *options), config, arm_snapshot)
+    run.call("start")
+    return run
+
+
+def _wait(runs: dict[tuple, RemoteRun], names: dict[tuple, str], steps: int,
+          progress: Callable[[int, str], None]) -> None:  # fmt: skip
+    """Sync every run until each has finished (its SeedRun into ``_TRAINED``), reporting the
+    env steps they have done and the runs training now."""
+    while True:
+        states = {key: run.call("sync", None, True) for key, run in runs.items()}
+        failed = [state["error"] for state in states.values() if state["error"]]
+        if failed:
+            raise RuntimeError(failed[0])
+        results = {key: state["snap"]["result"] for key, state in states.items()}
+        finished = {key: result for key, result in results.items() if result is not None}
+        _TRAINED.update(finished)
+        if len(finished) == len(runs):
+            return
+        done = sum(steps if key in finished else s["snap"]["steps"] for key, s in states.items())
+        now = [names[key] for key, s in states.items() if s["position"] == 0]
+        training = f"Training {_and(now)}" if now else "Waiting for a free core"
+        progress(done, f"{training} ({len(finished)} of {len(runs)} runs done)")
+        time.sleep(POLL_S)
 
 
 def _settings(arm: Arm) -> tuple:

@@ -64,7 +64,7 @@ def experiment(
     expected: int,
     why: str,
     seeds: Sequence[int] = SEEDS,
-    seconds: float = 50,
+    seconds: float = 35,  # measured, from a fresh server, with the default arm
 ) -> Experiment:
     return Experiment(
         key=f"ddpg.{key}", lesson="ddpg", question=question, outcomes=OUTCOMES,
@@ -117,7 +117,7 @@ EXPERIMENTS: tuple[Experiment, ...] = (
         "changes between updates vary its behaviour too. On tasks that start from one "
         "state, or need a specific sequence of actions to find any reward, no noise "
         "means no exploration.",
-        seconds=20,  # both arms solve early (tests/test_experiments.py: 19 s here)
+        seconds=12,  # both arms solve early
     ),
     experiment(
         "no_replay",
@@ -132,6 +132,5 @@ EXPERIMENTS: tuple[Experiment, ...] = (
         "what regression needs, and reuses each transition many times. (Replay is "
         "allowed because DDPG is off-policy: its critic's target does not depend on the "
         "policy that collected the data.)",
-        seconds=40,
     ),
 )

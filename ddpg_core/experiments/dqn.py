@@ -79,7 +79,7 @@ EXPERIMENTS: tuple[Experiment, ...] = (
         settings=_settings("the same DQN without its target network"),
         run=run_no_target,
         expected=2,
-        seconds=35,
+        seconds=25,
     ),
     Experiment(
         key="dqn.no_replay",
@@ -94,6 +94,6 @@ EXPERIMENTS: tuple[Experiment, ...] = (
         settings=_settings("the same DQN without replay (a batch of one, learning from step 1)"),
         run=run_no_replay,
         expected=2,
-        seconds=45,
+        seconds=25,
     ),
 )

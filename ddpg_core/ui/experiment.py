@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import streamlit as st
 
 from ddpg_core.experiments import Experiment, Result, registry
+from ddpg_core.pool import WorkerGoneError
 from ddpg_core.ui.lessons import lesson_at
 
 _DONE = "experiments.done"  # session state: experiment key -> Tried
@@ -67,8 +68,16 @@ def experiment_block(exp: Experiment) -> None:
 
 def _run(exp: Experiment, prediction: int) -> None:
     bar = st.progress(0.0, text="Starting...")
-    result = exp.run(lambda fraction, text: bar.progress(min(fraction, 1.0), text=text))
-    bar.empty()
+    try:
+        result = exp.run(lambda fraction, text: bar.progress(min(fraction, 1.0), text=text))
+    except WorkerGoneError:
+        st.error("The experiment stopped: its worker process ended. Run it again.")
+        return
+    except RuntimeError as err:  # a run failed in its worker: its message
+        st.error(f"The experiment stopped: {err}. Run it again.")
+        return
+    finally:
+        bar.empty()
     st.session_state.setdefault(_DONE, {})[exp.key] = Tried(prediction, result)
 
 
