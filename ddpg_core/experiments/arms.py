@@ -47,6 +47,7 @@ class SeedRun:
     final_return: float  # mean greedy return at the last evaluation
     best_return: float
     diverged: bool
+    last_eval: dict = field(default_factory=dict)  # the History's last evaluation row
 
 
 #: Every (arm, seed) run this process has trained, by everything that decides its numbers.
@@ -181,7 +182,7 @@ def _seed_run(trainer: Trainer) -> SeedRun:
     solved = trainer.solved_eval()
     return SeedRun(
         trainer.seed, trainer.steps, solved["step"] if solved else None, returns[-1],
-        max(returns), trainer.diverged,
+        max(returns), trainer.diverged, dict(trainer.history.evals[-1]) if returns else {},
     )  # fmt: skip
 
 

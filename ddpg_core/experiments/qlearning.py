@@ -9,9 +9,8 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-from ddpg_core.agents import get_algo
 from ddpg_core.experiments import Experiment, Progress, Result
-from ddpg_core.trainer import Trainer
+from ddpg_core.experiments.arms import Arm, SeedRun, train_arms
 
 ENV_ID = "Pendulum-v1"
 SEEDS = (0, 1, 2)
@@ -20,33 +19,18 @@ CLOSE = 0.30  # values within 30 % of the returns count as right
 MARGIN = 50.0  # best returns closer than this count as about the same
 
 
-def _train(
-    arms: Sequence[tuple[str, dict]], progress: Progress, eval_every: int
-) -> dict[str, list[Trainer]]:
-    """Train every (label, changes) arm on every seed for STEPS steps; the trainers by label."""
-    total, done = len(arms) * len(SEEDS) * STEPS, 0
-    out: dict[str, list[Trainer]] = {}
-    for label, changes in arms:
-        config = get_algo("qlearning").config(**changes)
-        for seed in SEEDS:
-            trainer = Trainer("qlearning", config, ENV_ID, seed, eval_every=eval_every,
-                              eval_episodes=5)  # fmt: skip
-            while trainer.steps < STEPS:
-                trainer.run(steps=eval_every)
-                progress((done + trainer.steps) / total, f"{label}, seed {seed}")
-            done += STEPS
-            out.setdefault(label, []).append(trainer)
-    progress(1.0, "done")
-    return out
+def _train(arms: Sequence[Arm], progress: Progress, eval_every: int) -> dict[str, list[SeedRun]]:
+    """Every arm on every seed for STEPS steps, evaluated on 5 starts every ``eval_every``."""
+    return train_arms(arms, SEEDS, STEPS, progress, eval_every=eval_every, eval_episodes=5)
 
 
-def _best(trainer: Trainer) -> float:
-    return max(e["return_mean"] for e in trainer.history.evals)
+def _arm(label: str, **changes) -> Arm:
+    return Arm(label, "qlearning", changes, env_id=ENV_ID)
 
 
-def _gap(trainer: Trainer) -> float:
+def _gap(run: SeedRun) -> float:
     """How far the table's Q is from the discounted return, relative to that return."""
-    last = trainer.history.evals[-1]
+    last = run.last_eval
     return abs(last["q_pred"] - last["mc_return"]) / max(abs(last["mc_return"]), 1e-9)
 
 
@@ -55,15 +39,14 @@ def _n(x: float) -> str:
     return f"{x:,.0f}".replace("-", "−")
 
 
-def _values(label: str, trainers: list[Trainer]) -> str:
+def _values(label: str, runs: list[SeedRun]) -> str:
     pairs = ", ".join(
-        f"{_n(t.history.evals[-1]['q_pred'])} vs {_n(t.history.evals[-1]['mc_return'])}"
-        for t in trainers
+        f"{_n(r.last_eval['q_pred'])} vs {_n(r.last_eval['mc_return'])}" for r in runs
     )
-    best = ", ".join(_n(_best(t)) for t in trainers)
+    best = ", ".join(_n(r.best_return) for r in runs)
     return (
         f"{label}: Q vs return {pairs} (seeds {SEEDS[0]}–{SEEDS[-1]}: off by "
-        f"{min(map(_gap, trainers)):.0%} to {max(map(_gap, trainers)):.0%}); "
+        f"{min(map(_gap, runs)):.0%} to {max(map(_gap, runs)):.0%}); "
         f"best greedy returns {best}."
     )
 
@@ -73,10 +56,10 @@ LONG, SHORT = "γ = 0.98 (default)", "γ = 0.5"
 
 
 def run_gamma(progress: Progress) -> Result:
-    runs = _train([(LONG, {}), (SHORT, dict(gamma=0.5))], progress, eval_every=10_000)
+    runs = _train([_arm(LONG), _arm(SHORT, gamma=0.5)], progress, eval_every=10_000)
     short, long = runs[SHORT], runs[LONG]
-    right = all(_gap(t) <= CLOSE for t in short)
-    swings = any(_best(t) >= -200.0 for t in short)
+    right = all(_gap(r) <= CLOSE for r in short)
+    swings = any(r.best_return >= -200.0 for r in short)
     outcome = 0 if not right else (1 if swings else 2)
     measured = (
         f"After {STEPS:,} steps, the table's Q(s, a) along the 5 greedy evaluation episodes "
@@ -98,13 +81,13 @@ def run_gamma(progress: Progress) -> Result:
     rows = tuple(
         {
             "variant": label,
-            "seed": t.seed,
-            "Q predicted": round(t.history.evals[-1]["q_pred"], 1),
-            "discounted return": round(t.history.evals[-1]["mc_return"], 1),
-            "best greedy return": round(_best(t)),
+            "seed": r.seed,
+            "Q predicted": round(r.last_eval["q_pred"], 1),
+            "discounted return": round(r.last_eval["mc_return"], 1),
+            "best greedy return": round(r.best_return),
         }
-        for label, trainers in ((SHORT, short), (LONG, long))
-        for t in trainers
+        for label, runs_of_arm in ((SHORT, short), (LONG, long))
+        for r in runs_of_arm
     )
     return Result(outcome, measured, why, rows)
 
@@ -114,8 +97,8 @@ SLOW, FULL = "α = 0.2 (default)", "α = 1"
 
 
 def run_alpha_one(progress: Progress) -> Result:
-    runs = _train([(SLOW, {}), (FULL, dict(alpha=1.0))], progress, eval_every=5_000)
-    slow, full = [_best(t) for t in runs[SLOW]], [_best(t) for t in runs[FULL]]
+    runs = _train([_arm(SLOW), _arm(FULL, alpha=1.0)], progress, eval_every=5_000)
+    slow, full = [r.best_return for r in runs[SLOW]], [r.best_return for r in runs[FULL]]
     ahead = [f - s for f, s in zip(full, slow, strict=True)]
     if all(d > MARGIN for d in ahead):
         outcome = 0
