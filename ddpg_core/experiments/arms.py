@@ -182,8 +182,14 @@ def _seed_run(trainer: Trainer) -> SeedRun:
     solved = trainer.solved_eval()
     return SeedRun(
         trainer.seed, trainer.steps, solved["step"] if solved else None, returns[-1],
-        max(returns), trainer.diverged, dict(trainer.history.evals[-1]) if returns else {},
+        max(returns), trainer.diverged, _last_eval(trainer),
     )  # fmt: skip
+
+
+def _last_eval(trainer: Trainer) -> dict:
+    """The last evaluation row without its wall-clock time: what the seeded run measured."""
+    evals = trainer.history.evals
+    return {k: v for k, v in evals[-1].items() if k != "wall_s"} if evals else {}
 
 
 def solved_count(runs: Sequence[SeedRun], by_step: int | None = None) -> int:
