@@ -179,6 +179,20 @@ with st.sidebar:
 config = make_config("ddpg", preset, **changes)
 
 
+# What our runs of the cart preset measured on the cart-poles (BENCHMARKS.md, "The
+# cart-pole as a stage": bench/learning.py ddpg-cart-balance, ddpg-cart-swingup, td3-...).
+CART_RUNS = {
+    BALANCE_ID: "What to watch for: our runs of this preset (`bench/learning.py`, seeds 0–9) "
+    "reached the line within 10,000 steps on 9 of 10 seeds, but only 1 of 10 then stayed "
+    "within 10 % of it for the next 10,000 steps: the red line reaches the line and falls "
+    "back. In the falls we looked at closely, the cart ran off the track again: the part of "
+    "the policy that brings the cart back to the centre had been lost. TD3 (lesson 8 explains its three changes), with "
+    "this preset, its actor updated every step at half the rate, kept it on 6 of 10.",
+    SWINGUP_ID: "Our runs of this preset (`bench/learning.py`, seeds 0–4) reached the line "
+    "within 7,500 to 12,500 steps on all 5 seeds; their later evaluations stayed between 313 "
+    "and 473 of the 500 an episode can earn.",
+}
+
 # evaluation as bench/time_to_solve.py does it: every 500 steps, 10 fixed starts
 build = recipe("ddpg", env_id, seed, record_states=True, look_inside=True)
 
@@ -196,6 +210,8 @@ def returns_and_replay(trainer: Trainer) -> None:
         f"fixed starts, every 500 steps. The dashed line is what counts as solved: a mean "
         f"return of {solve_threshold(env_id):,.0f}."
     )
+    if preset == "cart":
+        left.caption(CART_RUNS[env_id])
     with right:
         replay(trainer)
 

@@ -193,6 +193,7 @@ def test_a_cart_pole_brings_the_cart_preset_its_solve_line_and_maps_of_the_pole(
     ddpg.button(key="ddpg.step").click().run()
     assert not ddpg.exception and _steps(ddpg) == 200
     assert any("a mean return of 475" in c.value for c in ddpg.caption)
+    assert any("only 1 of 10 then stayed" in c.value for c in ddpg.caption)
     figures = [json.loads(c.proto.spec)["layout"] for c in ddpg.get("plotly_chart")]
     actor = next(f for f in figures if f["title"]["text"].startswith("Actor μ(s)"))
     assert actor["xaxis"]["title"]["text"].startswith("pole angle θ")
@@ -204,6 +205,7 @@ def test_a_cart_pole_brings_the_cart_preset_its_solve_line_and_maps_of_the_pole(
     ddpg.selectbox(key="ddpg.env").set_value("ddpg_core/CartPoleSwingUp-v0").run()
     assert ddpg.radio(key="ddpg.preset").value == "paper"  # the paper's is kept
     assert any("a mean return of 400" in c.value for c in ddpg.caption)
+    assert not any("Our runs of this preset" in c.value for c in ddpg.caption)  # the paper's
 
 
 def test_algorithm_1_shows_whole_functions_from_the_running_code(ddpg):
