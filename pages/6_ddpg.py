@@ -180,14 +180,16 @@ config = make_config("ddpg", preset, **changes)
 
 
 # What our runs of the cart preset measured on the cart-poles (BENCHMARKS.md, "The
-# cart-pole as a stage": bench/learning.py ddpg-cart-balance, ddpg-cart-swingup, td3-...).
+# cart-pole as a stage": bench/learning.py ddpg-cart-balance, ddpg-cart-swingup and
+# td3-cart-balance, seeds 0-4 and 5-9).
 CART_RUNS = {
     BALANCE_ID: "What to watch for: our runs of this preset (`bench/learning.py`, seeds 0–9) "
     "reached the line within 10,000 steps on 9 of 10 seeds, but only 1 of 10 then stayed "
     "within 10 % of it for the next 10,000 steps: the red line reaches the line and falls "
     "back. In the falls we looked at closely, the cart ran off the track again: the part of "
-    "the policy that brings the cart back to the centre had been lost. TD3 (lesson 8 explains its three changes), with "
-    "this preset, its actor updated every step at half the rate, kept it on 6 of 10.",
+    "the policy that brings the cart back to the centre had been lost. TD3 (lesson 8 "
+    "explains its three changes) kept it on 6 of 10, with this preset and its actor at half "
+    "the learning rate, updated after every critic update.",
     SWINGUP_ID: "Our runs of this preset (`bench/learning.py`, seeds 0–4) reached the line "
     "within 7,500 to 12,500 steps on all 5 seeds; their later evaluations stayed between 313 "
     "and 473 of the 500 an episode can earn.",
