@@ -8,6 +8,7 @@ import streamlit as st
 from ddpg_core.nets import set_torch_threads
 from ddpg_core.ui.entry import freeze_after_first_run
 from ddpg_core.ui.lessons import LESSONS
+from ddpg_core.ui.links import keep_settings
 
 set_torch_threads(1)  # small networks: one intra-op thread is fastest, and sessions share cores
 st.set_page_config(page_title="DDPG Lab", page_icon=":material/rocket_launch:", layout="wide")
@@ -16,5 +17,6 @@ pages = [
     for i, lesson in enumerate(LESSONS)
 ]
 page = st.navigation(pages)
+keep_settings()  # each lesson's settings as the learner left them
 page.run()
 freeze_after_first_run(page.url_path)

@@ -11,7 +11,7 @@ from ddpg_core.planning import EPISODE_STEPS, PendulumRun, angle_normalize
 from ddpg_core.ui import show_source
 from ddpg_core.ui.entry import require_app_navigation
 from ddpg_core.ui.experiment import experiments_section
-from ddpg_core.ui.links import link_choice, link_number, settings_link
+from ddpg_core.ui.links import keep, link_choice, link_number, settings_link
 
 require_app_navigation()
 
@@ -394,6 +394,7 @@ if lab.pulls:
         else ("explored: a random arm" if p.explored else "exploited: best estimate")
     )
     st.markdown(f"Pull {len(lab.pulls)}: **arm {p.arm + 1}** ({how}) paid **{p.reward:.2f}**.")
+keep("rl.show_true")
 show_true = st.toggle(
     "Show the true values q*(a)",
     key="rl.show_true",

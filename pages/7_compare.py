@@ -10,7 +10,14 @@ from ddpg_core.envs import BALANCE_ID, SWINGUP_ID
 from ddpg_core.ui import equation_beside_code
 from ddpg_core.ui.compare import live_comparison
 from ddpg_core.ui.entry import require_app_navigation
-from ddpg_core.ui.links import link_choice, link_number, link_options, link_text, settings_link
+from ddpg_core.ui.links import (
+    keep,
+    link_choice,
+    link_number,
+    link_options,
+    link_text,
+    settings_link,
+)
 from ddpg_core.viz import BANDS
 
 require_app_navigation()
@@ -100,6 +107,8 @@ if not 2 <= len(texts) <= 5:
     st.stop()
 
 band_col, seed_col = st.columns(2)
+keep("compare.band")
+keep("compare.per_seed")
 band = band_col.radio(
     "Spread over seeds", list(BANDS), horizontal=True, key="compare.band",
     help="min–max: from the worst seed to the best. Interquartile: the middle half of the seeds.",

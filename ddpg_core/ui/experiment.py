@@ -15,6 +15,7 @@ import streamlit as st
 from ddpg_core.experiments import Experiment, Result, registry
 from ddpg_core.pool import WorkerGoneError
 from ddpg_core.ui.lessons import lesson_at
+from ddpg_core.ui.links import keep
 
 _DONE = "experiments.done"  # session state: experiment key -> Tried
 
@@ -49,6 +50,7 @@ def experiment_block(exp: Experiment) -> None:
     """Question, prediction radio, the run button (enabled once predicted), what happened."""
     with st.container(border=True):
         st.markdown(f"#### Experiment: {exp.question}")
+        keep(f"{exp.key}.prediction")  # beside its result when the learner comes back
         prediction = st.radio(
             "Your prediction", range(len(exp.outcomes)), index=None,
             format_func=exp.outcomes.__getitem__, key=f"{exp.key}.prediction",

@@ -17,6 +17,11 @@ sidebar; those widgets keep their defaults, all the others still take the link's
 ``settings_link`` then writes the widgets' values to the URL (when one changed) and puts
 "Copy a link to these settings" in the sidebar. Widgets the page does not show in a run
 (θ_OU with Gaussian noise) leave the URL.
+
+Streamlit forgets the value of every widget a run does not draw, so a learner who opened
+another lesson would come back to the defaults. ``keep_settings``, which the entry point
+calls before each page, saves every linked widget's value again (and any other widget
+``keep`` names): the lesson's settings are as the learner left them.
 """
 
 from __future__ import annotations
@@ -69,10 +74,29 @@ def to_text(value: Any) -> str:
     return str(value)
 
 
+_KEPT = "links.kept"  # session state: the widget keys that keep_settings saves again
+
+
+def keep(key: str) -> None:
+    """Keep this widget's value while its page is not shown (linked widgets keep theirs)."""
+    st.session_state.setdefault(_KEPT, set()).add(key)
+
+
+def keep_settings() -> None:
+    """Before a page runs: save again the value of each kept widget, so that Streamlit,
+    which drops the state of widgets a run does not draw, keeps it for the learner's return
+    (Streamlit's documented way to keep widget values across the pages of an app)."""
+    state = st.session_state
+    for key in state.get(_KEPT, ()):
+        if key in state:
+            state[key] = state[key]
+
+
 def link(setting: Linked) -> None:
     """Declare a widget's URL setting; call just before the widget is created."""
     run = _run()
     run.linked[setting.name] = setting
+    keep(setting.key)
     seeded: set[str] = st.session_state.setdefault("links.seeded", set())
     raw = st.query_params.get(setting.name)
     if not run.first or raw is None or setting.key in seeded:

@@ -1,6 +1,7 @@
 """A settings link in Chromium: moving a slider rewrites the URL, the copied link opened in a
 new browser context puts every slider where the first one was, and Step then trains the
-same run; a bad link shows one notice (screenshot: test-artifacts/link-bad-values.png)."""
+same run; a bad link shows one notice (screenshot: test-artifacts/link-bad-values.png); a
+lesson's settings are still there when the learner comes back from another lesson."""
 
 import pytest
 from conftest import ARTIFACTS, assert_no_exception, metric, open_page, step, wait_idle
@@ -103,3 +104,12 @@ def test_other_lessons_take_their_links(page, app_url):
     wait_idle(page)
     assert "angle_bins" not in page.url  # another lesson: its own settings only
     assert page.locator('[data-testid="stSidebar"] [data-testid="stAlert"]').count() == 0
+    page.get_by_role("link", name="Q-learning", exact=True).click()  # and back again:
+    page.wait_for_selector('h1:has-text("3 · Q-learning")')
+    wait_idle(page)
+    page.wait_for_function("() => location.search.includes('angle_bins=31')")
+    assert "velocity_bins=9" in page.url and "seed=4" in page.url  # as the learner left them
+    assert (
+        _slider(page, "state bins: angle θ").get_by_test_id("stSliderThumbValue").inner_text()
+        == "31"
+    )
