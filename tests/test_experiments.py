@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import threading
+import time
+
 import pytest
 
 from ddpg_core.agents import get_algo
@@ -63,3 +66,27 @@ def test_a_run_that_fails_in_its_worker_stops_the_experiment_with_its_message(mo
     bad = arms.Arm("no such env", "ddpg", env_id="NoSuchEnv-v0")
     with pytest.raises(RuntimeError, match="NoSuchEnv"):
         arms.train_arms([bad], (0,), 100, lambda f, _: None)
+
+
+def test_learners_who_run_the_same_experiment_at_once_wait_for_the_same_runs(monkeypatch):
+    from ddpg_core.experiments import arms
+
+    opened, real = [], arms._open
+    monkeypatch.setattr(arms, "_open", lambda *args: opened.append(args[1]) or real(*args))
+    monkeypatch.setattr(arms, "_TRAINED", {})
+    arm = arms.Arm("short", "ddpg", dict(learning_starts=50, batch_size=16))
+    results: dict[str, dict] = {}
+
+    def learner(name: str) -> None:
+        results[name] = arms.train_arms([arm], (0,), 1_500, lambda f, _: None, eval_every=500)
+
+    first = threading.Thread(target=learner, args=("first",))
+    first.start()
+    deadline = time.monotonic() + 60
+    while not arms._FLIGHTS and time.monotonic() < deadline:
+        time.sleep(0.01)
+    assert arms._FLIGHTS and not arms._TRAINED  # the first learner's run trains now
+    learner("second")
+    first.join(timeout=120)
+    assert opened == [0] and results["first"] == results["second"]
+    assert not arms._FLIGHTS  # the last to leave closed the run

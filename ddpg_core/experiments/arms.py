@@ -12,6 +12,7 @@ learner presses "Run the experiment") only waits for them and reports their prog
 from __future__ import annotations
 
 import statistics
+import threading
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -56,6 +57,19 @@ class SeedRun:
 _TRAINED: dict[tuple, SeedRun] = {}
 
 
+@dataclass
+class _Flight:
+    """A run training now, and how many callers wait for it: when a class presses the same
+    experiment at once, every learner waits for the same runs, trained once."""
+
+    run: RemoteRun
+    waiters: int = 0
+
+
+_FLIGHTS: dict[tuple, _Flight] = {}  # by the key of _TRAINED
+_FLIGHTS_LOCK = threading.Lock()  # the web server runs each session's script in a thread
+
+
 class ArmRun:
     """One (arm, seed) run as a worker's job (``ddpg_core.pool``): it trains in chunks that
     end at each evaluation, and stops after ``steps``, at divergence, or (with
@@ -98,26 +112,47 @@ def train_arms(
 ) -> dict[str, list[SeedRun]]:
     """Train every arm on every seed for ``steps`` env steps (evaluating every
     ``eval_every``); with ``stop_when_solved`` a run stops at its first solved evaluation.
-    A run trained before in this process with the same settings is not trained again.
+    A run trained before in this process with the same settings is not trained again, and
+    one training now for another caller is waited for, not started twice.
     ``RuntimeError`` (with the worker's message) if a run fails."""
     options = (steps, eval_every, eval_episodes, stop_when_solved)
     wanted = [(arm, seed, (_settings(arm), seed, *options)) for arm in arms for seed in seeds]
     todo = {key: (arm, seed) for arm, seed, key in wanted if key not in _TRAINED}
-    runs: dict[tuple, RemoteRun] = {}
+    joined: list[tuple] = []
     try:
         for key, (arm, seed) in todo.items():
-            runs[key] = _open(arm, seed, options)
+            _join(key, arm, seed, options)
+            joined.append(key)
+        runs = {key: _FLIGHTS[key].run for key in joined}
         names = {key: f"{arm.label}, seed {seed}" for key, (arm, seed) in todo.items()}
         trained_before, total = (len(wanted) - len(todo)) * steps, len(wanted) * steps
         _wait(runs, names, steps, lambda done, now: progress((trained_before + done) / total, now))
     finally:
-        for run in runs.values():
-            run.close()
+        for key in joined:
+            _leave(key)
     out: dict[str, list[SeedRun]] = {}
     for arm, _, key in wanted:
         out.setdefault(arm.label, []).append(_TRAINED[key])
     progress(1.0, "done")
     return out
+
+
+def _join(key: tuple, arm: Arm, seed: int, options: tuple) -> None:
+    """Wait for the run of ``key``: the one training now, or a new one."""
+    with _FLIGHTS_LOCK:
+        if key not in _FLIGHTS:
+            _FLIGHTS[key] = _Flight(_open(arm, seed, options))
+        _FLIGHTS[key].waiters += 1
+
+
+def _leave(key: tuple) -> None:
+    """Stop waiting for the run of ``key``; the last to leave closes it."""
+    with _FLIGHTS_LOCK:
+        flight = _FLIGHTS[key]
+        flight.waiters -= 1
+        if flight.waiters == 0:
+            del _FLIGHTS[key]
+            flight.run.close()
 
 
 def _open(arm: Arm, seed: int, options: tuple) -> RemoteRun:
