@@ -212,7 +212,7 @@ def returns_and_replay(trainer: Trainer) -> None:
         f"fixed starts, every 500 steps. The dashed line is what counts as solved: a mean "
         f"return of {solve_threshold(env_id):,.0f}."
     )
-    if preset == "cart":
+    if preset == "cart" and env_id in CART_RUNS:
         left.caption(CART_RUNS[env_id])
     with right:
         replay(trainer)

@@ -85,3 +85,22 @@ def test_a_run_with_an_unusual_outcome_says_so(monkeypatch):
     at.button(key=f"{exp.key}.run").click().run()
     assert any("did not give the outcome these settings usually give" in i.value for i in at.info)
     assert any("Your prediction matched" in s.value for s in at.success)  # the measured one
+
+
+def test_a_run_that_fails_is_a_message_and_the_page_goes_on(monkeypatch):
+    exp = EXPERIMENTS[0]
+
+    def fails(progress):
+        progress(0.5, "halfway")
+        raise RuntimeError("the critic's loss is not finite")
+
+    fake = Experiment(**{**exp.__dict__, "run": fails})
+    monkeypatch.setattr("ddpg_core.ui.experiment.registry", lambda: {exp.lesson: (fake,)})
+    at = _page(fake)
+    at.radio(key=f"{exp.key}.prediction").set_value(exp.expected).run()
+    at.button(key=f"{exp.key}.run").click().run()
+    assert not at.exception
+    assert [e.value for e in at.error] == [
+        "The experiment stopped: the critic's loss is not finite. Run it again."
+    ]
+    assert not any(m.value == "**What happened**" for m in at.markdown)

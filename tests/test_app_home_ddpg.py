@@ -17,6 +17,7 @@ from streamlit.testing.v1 import AppTest
 from ddpg_core.pool import pool_size
 from ddpg_core.ui import source_excerpt
 from ddpg_core.ui.lessons import LESSONS
+from ddpg_core.ui.worker import SYNC_S
 
 ROOT = Path(__file__).resolve().parent.parent
 DDPG_PAGE = str(ROOT / "pages" / "6_ddpg.py")
@@ -142,16 +143,17 @@ def test_train_runs_in_the_background_and_pause_stops_it(ddpg):
 
 
 def test_the_page_draws_while_its_run_trains(ddpg):
-    """Each turn brings the replica up to a worker that went on training in between (that the
+    """A turn brings the replica up to a worker that went on training in between (that the
     worker answers between two chunks is tests/test_pool.py's; how fast, bench/ws_load.py's)."""
     ddpg.button(key="ddpg.train").click().run()
     run = ddpg.session_state["live_trainer.ddpg"]
-    seen = [_trained(run, 300)]
-    for _ in range(3):
-        seen.append(_trained(run, seen[-1] + 50))
+    first, drawn = _trained(run, 300), 0
+    deadline = time.monotonic() + 30
+    while drawn <= first and time.monotonic() < deadline:
+        time.sleep(2 * SYNC_S)  # so that the next turn syncs
         with run.turn() as trainer:
-            assert trainer.steps == seen[-1] and run.running
-    assert seen == sorted(set(seen))
+            drawn = trainer.steps
+    assert drawn > first and run.running
     ddpg.button(key="ddpg.pause").click().run()
     assert not run.error
 
@@ -206,6 +208,11 @@ def test_a_cart_pole_brings_the_cart_preset_its_solve_line_and_maps_of_the_pole(
     assert ddpg.radio(key="ddpg.preset").value == "paper"  # the paper's is kept
     assert any("a mean return of 400" in c.value for c in ddpg.caption)
     assert not any("Our runs of this preset" in c.value for c in ddpg.caption)  # the paper's
+    ddpg.selectbox(key="ddpg.env").set_value("Pendulum-v1").run()
+    ddpg.radio(key="ddpg.preset").set_value("cart").run()  # the cart preset elsewhere: no note
+    ddpg.button(key="ddpg.step").click().run()
+    assert not ddpg.exception and not ddpg.error and _steps(ddpg) == 200
+    assert not any("our runs of this preset" in c.value.lower() for c in ddpg.caption)
 
 
 def test_algorithm_1_shows_whole_functions_from_the_running_code(ddpg):

@@ -59,11 +59,14 @@ _TRAINED: dict[tuple, SeedRun] = {}
 
 @dataclass
 class _Flight:
-    """A run training now, and how many callers wait for it: when a class presses the same
-    experiment at once, every learner waits for the same runs, trained once."""
+    """A run training for one or more callers: when a class presses the same experiment at
+    once, every learner waits for the same runs, trained once. The first caller opens the
+    run (``ready`` is set once it has, or failed to)."""
 
-    run: RemoteRun
-    waiters: int = 0
+    ready: threading.Event = field(default_factory=threading.Event)
+    run: RemoteRun | None = None
+    error: Exception | None = None
+    waiters: int = 1
 
 
 _FLIGHTS: dict[tuple, _Flight] = {}  # by the key of _TRAINED
@@ -118,17 +121,17 @@ def train_arms(
     options = (steps, eval_every, eval_episodes, stop_when_solved)
     wanted = [(arm, seed, (_settings(arm), seed, *options)) for arm in arms for seed in seeds]
     todo = {key: (arm, seed) for arm, seed, key in wanted if key not in _TRAINED}
-    joined: list[tuple] = []
+    runs: dict[tuple, RemoteRun] = {}
     try:
         for key, (arm, seed) in todo.items():
-            _join(key, arm, seed, options)
-            joined.append(key)
-        runs = {key: _FLIGHTS[key].run for key in joined}
+            run = _join(key, arm, seed, options)
+            if run is not None:
+                runs[key] = run
         names = {key: f"{arm.label}, seed {seed}" for key, (arm, seed) in todo.items()}
-        trained_before, total = (len(wanted) - len(todo)) * steps, len(wanted) * steps
+        trained_before, total = (len(wanted) - len(runs)) * steps, len(wanted) * steps
         _wait(runs, names, steps, lambda done, now: progress((trained_before + done) / total, now))
     finally:
-        for key in joined:
+        for key in runs:
             _leave(key)
     out: dict[str, list[SeedRun]] = {}
     for arm, _, key in wanted:
@@ -137,12 +140,30 @@ def train_arms(
     return out
 
 
-def _join(key: tuple, arm: Arm, seed: int, options: tuple) -> None:
-    """Wait for the run of ``key``: the one training now, or a new one."""
+def _join(key: tuple, arm: Arm, seed: int, options: tuple) -> RemoteRun | None:
+    """The run of ``key`` to wait for: one training now for another caller, or a new one
+    (None if it has finished meanwhile: its SeedRun is in ``_TRAINED``)."""
     with _FLIGHTS_LOCK:
-        if key not in _FLIGHTS:
-            _FLIGHTS[key] = _Flight(_open(arm, seed, options))
-        _FLIGHTS[key].waiters += 1
+        if key in _TRAINED:
+            return None
+        flight = _FLIGHTS.get(key)
+        first = flight is None
+        if first:
+            flight = _FLIGHTS[key] = _Flight()
+        else:
+            flight.waiters += 1
+    if first:  # opened outside the lock: a worker answers only between its chunks
+        try:
+            flight.run = _open(arm, seed, options)
+        except Exception as err:
+            flight.error = err
+        finally:
+            flight.ready.set()
+    flight.ready.wait()
+    if flight.run is None:
+        _leave(key)
+        raise RuntimeError(str(flight.error or "the run could not start")) from flight.error
+    return flight.run
 
 
 def _leave(key: tuple) -> None:
@@ -150,15 +171,21 @@ def _leave(key: tuple) -> None:
     with _FLIGHTS_LOCK:
         flight = _FLIGHTS[key]
         flight.waiters -= 1
-        if flight.waiters == 0:
-            del _FLIGHTS[key]
-            flight.run.close()
+        if flight.waiters:
+            return
+        del _FLIGHTS[key]
+    if flight.run is not None:
+        flight.run.close()
 
 
 def _open(arm: Arm, seed: int, options: tuple) -> RemoteRun:
     config = get_algo(arm.algo).config(arm.preset, **arm.changes)  # a bad arm fails here
     run = default_pool().open(partial(ArmRun, arm, seed, *options), config, arm_snapshot)
-    run.call("start")
+    try:
+        run.call("start")
+    except BaseException:
+        run.close()
+        raise
     return run
 
 
@@ -169,8 +196,8 @@ def _wait(runs: dict[tuple, RemoteRun], names: dict[tuple, str], steps: int,
     while True:
         states = {key: run.call("sync", None, True) for key, run in runs.items()}
         failed = [state["error"] for state in states.values() if state["error"]]
-        if failed:
-            raise RuntimeError(failed[0])
+        if failed:  # the worker's "Training stopped: <why>"
+            raise RuntimeError(failed[0].removeprefix("Training stopped: "))
         results = {key: state["snap"]["result"] for key, state in states.items()}
         finished = {key: result for key, result in results.items() if result is not None}
         _TRAINED.update(finished)

@@ -75,8 +75,9 @@ def _run(exp: Experiment, prediction: int) -> None:
     except WorkerGoneError:
         st.error("The experiment stopped: its worker process ended. Run it again.")
         return
-    except RuntimeError as err:  # a run failed in its worker: its message
-        st.error(f"The experiment stopped: {err}. Run it again.")
+    except (RuntimeError, TimeoutError) as err:  # a run failed, or its worker did not answer
+        st.error(f"The experiment stopped: {err or 'a trainer process did not answer'}. Run it "
+                 "again.")  # fmt: skip
         return
     finally:
         bar.empty()
