@@ -85,7 +85,9 @@ def keep(key: str) -> None:
 def keep_settings() -> None:
     """Before a page runs: save again the value of each kept widget, so that Streamlit,
     which drops the state of widgets a run does not draw, keeps it for the learner's return
-    (Streamlit's documented way to keep widget values across the pages of an app)."""
+    (Streamlit's documented way to keep widget values across the pages of an app). Its
+    widgets' own ``persist_state="session"`` (1.68) would do the same, given at each of the
+    lessons' 30-odd setting widgets; here declaring a setting (``link``) is what keeps it."""
     state = st.session_state
     for key in state.get(_KEPT, ()):
         if key in state:

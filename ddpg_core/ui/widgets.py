@@ -118,7 +118,9 @@ def knob_widgets(config: Any, knobs: Sequence[Knob], key_prefix: str) -> dict[st
     """Draw every knob; return {field: value} for the config fields they set.
 
     Put what changes the defaults (a preset, say) in ``key_prefix``: new keys make the
-    widgets start again from the new config's values.
+    widgets start from the new config's values. Each key then keeps what the learner set
+    for the rest of the session (``links.keep_settings``): back on the first preset, its
+    knobs are as the learner left them.
     """
     return {k.field: knob_widget(config, k, f"{key_prefix}.{k.field}") for k in knobs}
 
