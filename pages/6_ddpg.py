@@ -186,10 +186,10 @@ CART_RUNS = {
     BALANCE_ID: "What to watch for: our runs of this preset (`bench/learning.py`, seeds 0–9) "
     "reached the line within 10,000 steps on 9 of 10 seeds, but only 1 of 10 then stayed "
     "within 10 % of it for the next 10,000 steps: the red line reaches the line and falls "
-    "back. In the falls we looked at closely, the cart ran off the track again: the part of "
-    "the policy that brings the cart back to the centre had been lost. TD3 (lesson 8 "
-    "explains its three changes) kept it on 6 of 10, with this preset and its actor at half "
-    "the learning rate, updated after every critic update.",
+    "back. In the falls we looked at closely, every start ran the cart off the end of the "
+    "track: the policy had lost the feedback that keeps the cart from drifting away. TD3 "
+    "(lesson 8 explains its three changes) kept it on 6 of 10, with this preset and its "
+    "actor at half the learning rate, updated after every critic update.",
     SWINGUP_ID: "Our runs of this preset (`bench/learning.py`, seeds 0–4) reached the line "
     "within 7,500 to 12,500 steps on all 5 seeds; their later evaluations stayed between 313 "
     "and 473 of the 500 an episode can earn.",
@@ -212,7 +212,7 @@ def returns_and_replay(trainer: Trainer) -> None:
         f"fixed starts, every 500 steps. The dashed line is what counts as solved: a mean "
         f"return of {solve_threshold(env_id):,.0f}."
     )
-    if preset == "cart" and env_id in CART_RUNS:
+    if env_id in CART_RUNS and config == get_algo("ddpg").config("cart"):  # as measured
         left.caption(CART_RUNS[env_id])
     with right:
         replay(trainer)

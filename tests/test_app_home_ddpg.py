@@ -196,6 +196,9 @@ def test_a_cart_pole_brings_the_cart_preset_its_solve_line_and_maps_of_the_pole(
     assert not ddpg.exception and _steps(ddpg) == 200
     assert any("a mean return of 475" in c.value for c in ddpg.caption)
     assert any("only 1 of 10 then stayed" in c.value for c in ddpg.caption)
+    ddpg.slider(key="ddpg.cart.sigma").set_value(0.5).run()  # no longer the runs measured
+    assert not any("only 1 of 10 then stayed" in c.value for c in ddpg.caption)
+    ddpg.slider(key="ddpg.cart.sigma").set_value(0.3).run()
     figures = [json.loads(c.proto.spec)["layout"] for c in ddpg.get("plotly_chart")]
     actor = next(f for f in figures if f["title"]["text"].startswith("Actor μ(s)"))
     assert actor["xaxis"]["title"]["text"].startswith("pole angle θ")
