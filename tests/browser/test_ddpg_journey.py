@@ -119,9 +119,9 @@ def test_ddpg_solves_pendulum_live_and_says_when(app: App):
     solved = app.page.get_by_text("Solved at step")
     solved.wait_for(timeout=120_000)  # seconds on an idle machine (bench/browser_solve.py)
     text = solved.inner_text()
-    evals = app.page.locator(".js-plotly-plot").filter(has_text="Return per episode").first
     assert "mean return reached" in text and "(at least -200)" in text
-    assert evals.locator(".scatterlayer .point").count() >= 3  # evaluations every 500 steps
+    # evaluations every 500 steps; plotly may be redrawing the chart as the text appears
+    _wait_until(lambda: _plotted_points(app, "Return per episode") >= 3, "points plotted", 30)
     app.shot("ddpg-solved")
     app.page.get_by_role("button", name="Pause", exact=True).click()
     app.assert_no_exception()
