@@ -36,6 +36,7 @@ not stack, runs as single agents.
 from __future__ import annotations
 
 import copy
+import math
 import time
 from dataclasses import dataclass
 
@@ -252,17 +253,39 @@ class BatchedDDPG:
                              for env, s in zip(self.envs, streams, strict=True)])  # fmt: skip
         self.runs = [AgentRun(c, s, []) for c, s in zip(configs, seeds, strict=True)]
         self.config, self.steps, self.wall_s = configs[0], 0, 0.0
+        self._to_evaluate: list[int] = []  # agents whose evaluation at ``steps`` is still due
+        self._eval_wall_s = 0.0  # the training time their evaluation rows record
 
-    def run(self, steps: int) -> None:
-        """``steps`` env steps of every agent, each followed by their updates."""
-        began = time.perf_counter()
-        for _ in range(steps):
-            self._step()
-            if self.steps % self.eval_every == 0:
-                self.wall_s += time.perf_counter() - began
-                began = time.perf_counter()
-                self._evaluate()
-        self.wall_s += time.perf_counter() - began
+    @property
+    def evaluating(self) -> bool:
+        """Whether some agent's evaluation at ``steps`` is still to do (``run`` does it first)."""
+        return bool(self._to_evaluate)
+
+    def run(self, steps: int, deadline: float = math.inf) -> int:
+        """Up to ``steps`` env steps of every agent, each followed by their updates, and every
+        ``eval_every`` steps their evaluations, one agent at a time. ``deadline`` (a
+        ``time.perf_counter()``) is checked after each env step and each agent's
+        evaluation: a call that reaches it returns, and the next goes on where it stopped.
+        Returns the env steps done."""
+        began, done = time.perf_counter(), 0
+        try:
+            while self._to_evaluate or done < steps:
+                if self._to_evaluate:
+                    self._evaluate(self._to_evaluate.pop(0))
+                else:
+                    self._step()
+                    done += 1
+                    if self.steps % self.eval_every == 0:
+                        self._begin_evaluation(began)
+                if time.perf_counter() >= deadline:
+                    break
+        finally:
+            self.wall_s += time.perf_counter() - began
+        return done
+
+    def _begin_evaluation(self, began: float) -> None:
+        self._eval_wall_s = self.wall_s + time.perf_counter() - began  # training time so far
+        self._to_evaluate = [k for k, run in enumerate(self.runs) if run.diverged_at is None]
 
     def _step(self) -> None:
         """Algorithm 1's inner loop for every agent: act, execute, store, learn."""
@@ -294,13 +317,10 @@ class BatchedDDPG:
             if self.runs[k].diverged_at is None:
                 self.runs[k].diverged_at = self.steps
 
-    def _evaluate(self) -> None:
-        for k, run in enumerate(self.runs):
-            if run.diverged_at is not None:
-                continue
-            agent = _OneAgent(self.learner, k)
-            row = evaluate(agent, self.eval_envs[k], run.config.gamma, self.steps)
-            run.evals.append(row | {"wall_s": self.wall_s})
+    def _evaluate(self, k: int) -> None:
+        run = self.runs[k]
+        row = evaluate(_OneAgent(self.learner, k), self.eval_envs[k], run.config.gamma, self.steps)
+        run.evals.append(row | {"wall_s": self._eval_wall_s})
 
 
 class _Rings:

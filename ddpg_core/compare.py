@@ -22,6 +22,7 @@ Trainers, one seed after another.
 
 from __future__ import annotations
 
+import math
 import os
 import statistics
 import time
@@ -33,6 +34,7 @@ from ddpg_core.agents.ddpg import DDPGConfig, preset_for
 from ddpg_core.batched import BatchedDDPG, batch_key
 from ddpg_core.config import ConfigError, parse_overrides, to_dict
 from ddpg_core.evaluation import first_solved, solve_threshold
+from ddpg_core.limits import check_comparison
 from ddpg_core.trainer import Trainer
 
 #: name -> (what it is, its changes to the environment's preset, or a preset's name).
@@ -108,6 +110,16 @@ class ComparisonSpec:
 Key = tuple[int, int]  # (variant index, seed)
 
 
+def learner_limits(spec: ComparisonSpec) -> None:
+    """Raise ``limits.LimitError`` unless a learner may run ``spec`` on the class server
+    (the Compare lesson's check; the command line has none)."""
+    configs = [variant(text, spec.env_id).config for text in spec.variants]
+    check_comparison(
+        [c for c in configs for _ in range(spec.seeds)], spec.env_id, spec.eval_episodes,
+        "this comparison",
+    )  # fmt: skip
+
+
 class Comparison:
     """Every variant x seed of ``spec``, trained together; the engines are built when
     training starts, so a page's replica of a comparison costs nothing."""
@@ -129,30 +141,41 @@ class Comparison:
 
     @property
     def finished(self) -> bool:
-        return self.steps >= self.spec.steps
+        groups = self._groups or ()
+        return self.steps >= self.spec.steps and not any(g.evaluating for g in groups)
 
     def advance(self, steps: int) -> None:
         """Train every agent ``steps`` env steps further (at most to ``spec.steps``)."""
-        steps = min(steps, self.spec.steps - self.steps)
+        self._advance_to(min(self.steps + steps, self.spec.steps), math.inf)
+
+    def run(self, budget_s: float) -> int:
+        """Train for about ``budget_s`` seconds (a worker's chunk, ``ddpg_core.pool``), the
+        batches in step, ``CHUNK`` env steps at a time; every batch checks the deadline
+        after each env step and each agent's evaluation. The env steps done (1 if only
+        evaluations were), 0 when finished."""
+        deadline, before = time.perf_counter() + budget_s, self.steps
+        while not self.finished:
+            self._advance_to(min(self.steps + CHUNK, self.spec.steps), deadline)
+            if time.perf_counter() >= deadline:
+                break
+        return 0 if self.finished else max(self.steps - before, 1)
+
+    def pause(self) -> None:
+        """Nothing to do at a pause: the batches go on where they stopped."""
+
+    def _advance_to(self, target: int, deadline: float) -> None:
+        """Every batch towards ``target`` env steps (each does at least one env step or
+        evaluation, unless there already); ``steps`` is then what all have done."""
         began = time.perf_counter()
         if self._groups is None:
             self._groups = _groups(self.spec, self.variants)
         for group in self._groups:
-            group.run(steps)
+            if group.advance_to(target, deadline) and time.perf_counter() >= deadline:
+                break
         for key, evals, diverged_at in (r for g in self._groups for r in g.agent_runs()):
             self.evals[key], self.diverged_at[key] = evals, diverged_at
-        self.steps += steps
+        self.steps = min(group.steps for group in self._groups)
         self.wall_s += time.perf_counter() - began
-
-    def run(self, budget_s: float) -> int:
-        """Advance ``CHUNK`` steps at a time for about ``budget_s`` seconds (a worker's
-        chunk, ``ddpg_core.pool``); the env steps done, 0 when finished."""
-        deadline, done = time.perf_counter() + budget_s, 0
-        while not self.finished and (not done or time.perf_counter() < deadline):
-            before = self.steps
-            self.advance(CHUNK)
-            done += self.steps - before
-        return done
 
     def result(self) -> dict[str, Any]:
         """The comparison as JSON-ready data (the schema ``compare --out`` writes)."""
@@ -207,8 +230,20 @@ class _Batch:
                                   eval_every=spec.eval_every, eval_episodes=spec.eval_episodes,
                                   max_steps=spec.steps)  # fmt: skip
 
-    def run(self, steps: int) -> None:
-        self.engine.run(steps)
+    @property
+    def steps(self) -> int:
+        return self.engine.steps
+
+    @property
+    def evaluating(self) -> bool:
+        return self.engine.evaluating
+
+    def advance_to(self, target: int, deadline: float) -> bool:
+        """Towards ``target`` steps, until ``deadline``; whether there was anything to do."""
+        if self.engine.steps >= target and not self.engine.evaluating:
+            return False
+        self.engine.run(target - self.engine.steps, deadline)
+        return True
 
     def agent_runs(self):
         for member, run in zip(self.members, self.engine.runs, strict=True):
@@ -223,10 +258,25 @@ class _Singles:
         self.trainers = [Trainer("ddpg", c, spec.env_id, seed, eval_every=spec.eval_every,
                                  eval_episodes=spec.eval_episodes)
                          for c, (_, seed) in zip(configs, members, strict=True)]  # fmt: skip
+        self._through = 0  # the target step diverged trainers count as having reached
 
-    def run(self, steps: int) -> None:
-        for trainer in self.trainers:
-            trainer.run(steps=steps)
+    @property
+    def steps(self) -> int:
+        """What every trainer has done (a diverged one counts as through)."""
+        return min((t.steps for t in self.trainers if not t.diverged), default=self._through)
+
+    evaluating = False  # a Trainer evaluates inside its env step
+
+    def advance_to(self, target: int, deadline: float) -> bool:
+        """Towards ``target`` steps, until ``deadline``; whether there was anything to do."""
+        self._through = max(self._through, target)
+        behind = [t for t in self.trainers if t.steps < target and not t.diverged]
+        for trainer in behind:
+            budget = None if deadline == math.inf else max(0.0, deadline - time.perf_counter())
+            trainer.run(steps=target - trainer.steps, budget_s=budget)  # at least one step
+            if time.perf_counter() >= deadline:
+                break
+        return bool(behind)
 
     def agent_runs(self):
         for member, t in zip(self.members, self.trainers, strict=True):
@@ -262,7 +312,7 @@ def _groups(spec: ComparisonSpec, variants: list[Variant]) -> list:
 def train_batch(spec: ComparisonSpec, members: list[Key]) -> list[tuple[Key, list, int | None]]:
     """Train one batch of ``spec`` for all its steps: what a Ray task does."""
     group = _group(spec, [variant(text, spec.env_id) for text in spec.variants], members)
-    group.run(spec.steps)
+    group.advance_to(spec.steps, math.inf)
     return list(group.agent_runs())
 
 

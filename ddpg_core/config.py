@@ -42,11 +42,21 @@ def check_choice(name: str, value: str, choices: Iterable[str]) -> None:
         raise ConfigError(f"{name} must be one of {', '.join(choices)}; got {value!r}")
 
 
-def check_sizes(name: str, sizes: tuple[int, ...], *, min_len: int = 1, max_width=4096) -> None:
-    if len(sizes) < min_len or any(not 1 <= s <= max_width for s in sizes):
+MAX_LAYERS = 4  # hidden layers at most: the paper's networks have 2
+MAX_WIDTH = 4096  # units per hidden layer at most
+
+
+def check_sizes(name: str, sizes: tuple[int, ...], *, min_len: int = 1) -> None:
+    if not min_len <= len(sizes) <= MAX_LAYERS or any(not 1 <= s <= MAX_WIDTH for s in sizes):
         raise ConfigError(
-            f"{name} must be {min_len} or more layer widths between 1 and {max_width}; got {sizes}"
+            f"{name} must be {min_len} to {MAX_LAYERS} layer widths between 1 and {MAX_WIDTH}; "
+            f"got {_shown(sizes)}"
         )
+
+
+def _shown(value: Any, most: int = 60) -> str:
+    text = str(value)
+    return text if len(text) <= most else f"{text[:most]}…"
 
 
 def field_help(config_cls: type) -> dict[str, str]:
@@ -127,9 +137,31 @@ def to_dict(config: Any) -> dict[str, Any]:
 
 
 def from_dict(config_cls: type, data: dict[str, Any]) -> Any:
-    """Inverse of ``to_dict``; unknown keys are an error, missing keys take defaults."""
+    """Inverse of ``to_dict``; unknown keys and values of the wrong kind are an error
+    (ConfigError), missing keys take defaults."""
     types_ = _field_types(config_cls)
-    changes = {
-        k: tuple(v) if typing.get_origin(types_.get(k)) is tuple else v for k, v in data.items()
-    }
-    return build(config_cls, **changes)
+    unknown = [k for k in data if k not in types_]
+    if unknown:
+        raise ConfigError(f"unknown setting {_shown(unknown[0])!r}")
+    return build(config_cls, **{k: _typed(k, types_[k], v) for k, v in data.items()})
+
+
+def _typed(key: str, kind: Any, value: Any) -> Any:
+    """``value`` as a value of field type ``kind`` (a list for a tuple), or ConfigError."""
+    if typing.get_origin(kind) is tuple and isinstance(value, list | tuple):
+        if len(value) <= 16 and all(_is(int, v) for v in value):  # widths or bins
+            return tuple(value)
+    elif isinstance(kind, types.UnionType):  # "int | None" and the like
+        if value is None or any(_is(k, value) for k in typing.get_args(kind)):
+            return value
+    elif _is(kind, value):
+        return value
+    raise ConfigError(f"{key} expects {_type_name(kind)}; got {_shown(value)!r}")
+
+
+def _is(kind: Any, value: Any) -> bool:
+    if kind is float:
+        return isinstance(value, int | float) and not isinstance(value, bool)
+    if kind is int:
+        return isinstance(value, int) and not isinstance(value, bool)
+    return isinstance(kind, type) and type(value) is kind

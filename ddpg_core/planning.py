@@ -33,12 +33,18 @@ plans; it pays instead in model evaluations, N * H per round, at every time step
 ``evaluate_on_starts`` scores a planner as the course scores an agent: one episode
 from each of the fixed evaluation starts ``reset(seed=EVAL_SEED + i)`` that the
 trainers' greedy evaluations use (``ddpg_core.evaluation``), and their mean return.
+
+Planning costs real time (at the lesson's largest settings about 25 ms an action, 25 s
+for five episodes), so on the class server whole episodes are a worker's job
+(``PlannerJob`` in ``ddpg_core.pool``, one plan per env step between two deadline
+checks): ``plan_episodes(..., in_pool=True)`` and ``evaluate_on_starts(..., in_pool=True)``
+wait for it there, and the web server's process only draws.
 """
 
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Hashable, Sequence
 from dataclasses import dataclass
 from typing import ClassVar, NamedTuple
 
@@ -47,6 +53,7 @@ import numpy as np
 
 from ddpg_core.config import ConfigError, check_choice, check_range, knob
 from ddpg_core.evaluation import EVAL_SEED
+from ddpg_core.pool import complete
 
 MAX_TORQUE, MAX_SPEED, DT = 2.0, 8.0, 0.05
 G, M, L = 10.0, 1.0, 1.0
@@ -270,6 +277,80 @@ def held_upright(records: list[StepRecord]) -> bool:
     )
 
 
+class Episode(NamedTuple):
+    """One episode to plan: from ``reset(seed=seed)``, the planner seeded ``planner_seed``."""
+
+    config: MPCConfig
+    seed: int = 0
+    planner_seed: int = 0
+
+
+class PlannerJob:
+    """Full MPC episodes as a job (``ddpg_core.pool``): one plan and env step at a time, so a
+    deadline falls between two steps; ``results``, in order, once all are played."""
+
+    def __init__(self, episodes: Sequence[Episode]) -> None:
+        self.episodes = list(episodes)
+        self.results: list[PlannerResult] = []
+        self._run: PendulumRun | None = None
+
+    def run(self, budget_s: float) -> int:
+        """Plan and act for about ``budget_s`` seconds; the steps taken, 0 once all are done."""
+        deadline, done = time.perf_counter() + budget_s, 0
+        while len(self.results) < len(self.episodes):
+            if self._run is None:
+                config, seed, planner_seed = self.episodes[len(self.results)]
+                self._run = PendulumRun(seed=seed, planner=MPCPlanner(config, planner_seed))
+            self._run.step()
+            done += 1
+            if self._run.done:
+                self.results.append(_result(self._run))
+                self._run = None
+            if time.perf_counter() >= deadline:
+                break
+        return done
+
+    def pause(self) -> None:
+        """Nothing to do: the episodes go on where they stopped."""
+
+    def finish(self, progress: Callable[[int], None] | None = None) -> list[PlannerResult]:
+        """Play every episode here and now, with ``progress(episodes finished)`` after each."""
+        while self.run(budget_s=0.0):  # one step a call
+            if progress is not None and self._run is None:
+                progress(len(self.results))
+        return self.results
+
+
+def planner_snapshot(job: PlannerJob, since: object) -> dict:
+    """How far the job is (episodes finished, of all), and its results once finished."""
+    finished = len(job.results) == len(job.episodes)
+    return {"done": len(job.results), "of": len(job.episodes),
+            "results": job.results if finished else None}  # fmt: skip
+
+
+def plan_episodes(
+    episodes: Sequence[Episode], progress: Callable[[int], None] | None = None, *,
+    in_pool: bool = False, owner: Hashable = None,
+) -> list[PlannerResult]:  # fmt: skip
+    """Each episode's PlannerResult: here, or (``in_pool``) as a worker's job, waited for
+    with ``progress(episodes finished)``; ``owner`` as ``Pool.open``'s."""
+    if not in_pool:
+        return PlannerJob(episodes).finish(progress)
+    tick = (lambda snap: progress(snap["done"])) if progress else None
+    snap = complete(PlannerJob, list(episodes), planner_snapshot, tick, owner)
+    return snap["results"]
+
+
+def _result(run: PendulumRun) -> PlannerResult:
+    return PlannerResult(
+        run.planner.config,
+        run.episode_return,
+        run.model_evals / run.steps,
+        run.plan_seconds / run.steps,
+        held_upright(run.records),
+    )
+
+
 def evaluate_planner(
     config: MPCConfig, seed: int = 0, planner_seed: int | None = None
 ) -> PlannerResult:
@@ -277,16 +358,7 @@ def evaluate_planner(
 
     The planner's own random numbers come from ``planner_seed`` (default: ``seed``).
     """
-    planner = MPCPlanner(config, seed=seed if planner_seed is None else planner_seed)
-    run = PendulumRun(seed=seed, planner=planner)
-    run.run(EPISODE_STEPS)
-    return PlannerResult(
-        config,
-        run.episode_return,
-        run.model_evals / run.steps,
-        run.plan_seconds / run.steps,
-        held_upright(run.records),
-    )
+    return plan_episodes([Episode(config, seed, seed if planner_seed is None else planner_seed)])[0]
 
 
 class StartsResult(NamedTuple):
@@ -333,20 +405,20 @@ def evaluate_on_starts(
     n_starts: int = 5,
     planner_seed: int = 0,
     progress: Callable[[int], None] | None = None,
+    *,
+    in_pool: bool = False,
+    owner: Hashable = None,
 ) -> StartsResult:
     """One MPC episode from each of the first ``n_starts`` fixed evaluation starts.
 
     These are the starts a Trainer's greedy evaluation uses (``reset(seed=EVAL_SEED + i)``),
     so the mean return compares like with like with an agent's ``return_mean``.
-    ``progress(i)`` is called after each finished episode.
+    ``progress(i)`` is called as episodes finish; ``in_pool``, ``owner``: ``plan_episodes``.
     """
     check_range("n_starts", n_starts, 1, 100)
-    episodes = []
-    for i in range(n_starts):
-        episodes.append(evaluate_planner(config, EVAL_SEED + i, planner_seed))
-        if progress is not None:
-            progress(i + 1)
-    return StartsResult(config, tuple(evaluation_starts(n_starts)), tuple(episodes))
+    episodes = [Episode(config, EVAL_SEED + i, planner_seed) for i in range(n_starts)]
+    results = plan_episodes(episodes, progress, in_pool=in_pool, owner=owner)
+    return StartsResult(config, tuple(evaluation_starts(n_starts)), tuple(results))
 
 
 def seconds_per_action(

@@ -1,25 +1,28 @@
-"""Trainers in worker processes: a pool sized to the machine's cores, shared by all pages.
+"""Jobs in worker processes: a pool sized to the machine's cores, shared by all pages.
 
-The web server's process only draws. Each live run's ``Trainer`` lives in one worker
-process; the page keeps a replica of it (``ddpg_core.snapshot``) and talks to it by
-messages over the worker's pipe::
+The web server's process only draws. Each live run's *job* (a live trainer, a Compare
+lesson's comparison, a guided experiment's run, a planner's episodes) lives in one worker
+process; the page keeps a replica of what it draws and talks to the job by messages over
+the worker's pipe::
 
-    run = default_pool().open(build, config)  # built in the worker with the fewest runs
-    # (a job other than a Trainer names how to read it: open(build, config, its_snapshot))
-    run.call("start"); run.call("pause"); run.call("step", 200); run.call("config", config)
-    state = run.call("sync", mark(replica), True)  # {snap, running, error, position, sharing}
-    data = run.call("checkpoint")              # the trainer's checkpoint file, as bytes
-    value = run.call("apply", fn, *args)       # fn(trainer, *args) in the worker (fn pickles)
+    run = default_pool().open(build, config, snapshot_fn, owner=session_id)
+    run.call("start")                          # train it, chunk after chunk, in turns
+    run.call("start", True)                    # ... and answer only once it has stopped
+    run.call("pause")                          # stop after this chunk; then job.pause()
+    state = run.call("sync", since, True)      # {snap, running, error, position, sharing}
+    value = run.call("apply", fn, *args)       # fn(job, *args) in the worker (fn pickles)
     run.close()
 
-``build`` must pickle (``functools.partial(Trainer, "ddpg", env_id=...)`` does): the
-worker calls ``build(config)`` itself. Same recipe and seed, same History as anywhere else.
-Besides Trainers, a worker trains any *job* with ``run(budget_s=...)`` that returns the
-steps it did (0: nothing left to do), read by a picklable ``snapshot_fn(job, since)``
-(the Compare lesson's ``compare.Comparison`` and ``compare.snapshot``; a guided
-experiment's runs, ``experiments.arms.ArmRun``).
+``build(config)``, called in the worker, makes the job, and must pickle
+(``functools.partial`` of a module-level function does); ``snapshot_fn(job, since)``
+says what changed since the page's replica was brought up to date. A **job** offers
+(``Job``) ``run(budget_s)``, which works for about ``budget_s`` seconds, checking its
+deadline after each environment step, and returns the steps it did (0: nothing left to
+do, and the pool stops it), and ``pause()``, for what it does when its page pauses it.
+``ddpg_core.snapshot.TrainerJob`` (a live Trainer), ``compare.Comparison``,
+``experiments.arms.ArmRun`` and ``planning.PlannerJob`` are the jobs.
 
-**Inside a worker** one loop does everything, so no trainer is touched by two threads: it
+**Inside a worker** one loop does everything, so no job is touched by two threads: it
 answers the messages on its pipe, then trains the run at the head of its queue for one
 chunk (``CHUNK_S``), and again. A worker is one core, so one run trains at a time:
 
@@ -30,8 +33,22 @@ chunk (``CHUNK_S``), and again. A worker is one core, so one run trains at a tim
 - a run whose page has not synced for ``ORPHAN_S`` seconds (a closed tab, or one the
   browser put to sleep) keeps its place but is passed over until its page syncs again.
 
+**Limits.** The pool holds at most ``max_runs()`` runs that learners opened
+(``DDPG_LAB_MAX_RUNS``; by default what half of this machine's memory holds at the
+lessons' largest settings, ``RUN_MB``) and ``max_runs_per_session()`` per learner
+(``DDPG_LAB_MAX_RUNS_PER_SESSION``); beyond them ``open`` raises ``ServerFullError``, whose
+message a page shows. The server's own jobs (guided experiments: every learner shares
+their runs) have no owner and no cap.
+
 **A worker that dies** (killed, or out of memory) fails every call of its runs with
-``WorkerGoneError``, and a fresh process takes its place for the next run that is opened.
+``WorkerGoneError``. **A worker that stops answering** is found by the pool's watchdog:
+while a worker has runs, it is pinged every ``PING_S``; one that leaves a ping (or any
+call that must be answered at once) unanswered for ``WATCHDOG_S`` (``DDPG_LAB_WATCHDOG_S``)
+while computing for half that long is stuck in one long step, and is killed; so is one
+that answers nothing for ``HANG`` times as long with no CPU (hung). A worker that waited
+for the CPU on a busy machine is not stuck. A killed worker's runs' calls fail with
+``WorkerGoneError(STUCK)``. Either way a fresh process takes its place for the next run
+that is opened, on the worker whose queue (runs training) is shortest.
 """
 
 from __future__ import annotations
@@ -46,16 +63,12 @@ import subprocess
 import sys
 import threading
 import time
-from collections.abc import Callable
+from collections import Counter
+from collections.abc import Callable, Hashable
 from concurrent.futures import Future
 from dataclasses import dataclass, field
 from multiprocessing.connection import Connection
-from typing import Any
-
-from ddpg_core.checkpoint import checkpoint_bytes
-from ddpg_core.nets import set_torch_threads
-from ddpg_core.snapshot import snapshot
-from ddpg_core.trainer import Trainer
+from typing import Any, Protocol
 
 _LOG = logging.getLogger(__name__)
 CHUNK_S = 0.02  # one chunk of training; the worker answers its pipe between chunks
@@ -63,69 +76,135 @@ SLICE_S = 2.0  # a run's share of its worker's core while other runs wait
 ORPHAN_S = 3.0  # a run whose page has not synced for this long is passed over
 IDLE_POLL_S = 0.5  # how long an idle worker waits on its pipe at a time
 NICE = 10  # a worker's priority below the web server's (Linux: about a tenth of its weight)
-CALL_TIMEOUT_S = 120.0  # a call that gets no answer in this long fails (a stuck worker)
+CALL_TIMEOUT_S = 30.0  # a call answered at once that gets no answer in this long fails
+PING_S = 1.0  # how often the watchdog pings a worker that has runs
+WATCHDOG_S = float(os.environ.get("DDPG_LAB_WATCHDOG_S") or 5.0)  # unanswered this long: killed
+HANG = 6  # ... unless it had no CPU meanwhile (a busy machine): then at HANG x WATCHDOG_S
+RUN_MB = 100  # a live run's memory at the lessons' largest settings (BENCHMARKS.md, "hostile")
+RUNS_PER_SESSION = 8  # one per lesson with a live trainer, and Compare: more than a learner uses
 
-Build = Callable[[Any], Trainer]
+ENDED = (
+    "the trainer's worker process ended, and the agent with it. Press Reset to start "
+    "again (the charts show the agent as it last was)."
+)
+STUCK = (
+    "the trainer did not answer and was restarted: press Reset (the charts show the agent "
+    "as it last was)."
+)
+
+
+class Job(Protocol):
+    """What a worker trains (see the module)."""
+
+    def run(self, budget_s: float) -> int:
+        """Work for about ``budget_s`` seconds; the env steps done (at least 1 for any
+        progress), or 0 when nothing is left to do."""
+        ...
+
+    def pause(self) -> None:
+        """The page paused the job (after its current chunk)."""
+        ...
+
+
+Build = Callable[[Any], Job]
 SnapshotFn = Callable[[Any, Any], Any]
 
 
 class WorkerGoneError(RuntimeError):
-    """The worker process that held this run has ended; its trainer is lost."""
+    """The worker process that held this run has ended (``ENDED``) or was killed because
+    it stopped answering (``STUCK``); its job is lost."""
 
-    def __init__(self) -> None:
-        super().__init__(
-            "the trainer's worker process ended, and the agent with it. Press Reset to start "
-            "again (the charts show the agent as it last was)."
-        )
+    def __init__(self, why: str = ENDED) -> None:
+        super().__init__(why)
+        self.stuck = why == STUCK
 
 
 class RemoteError(RuntimeError):
     """An exception in the worker, carried back as its message."""
 
 
+class ServerFullError(RuntimeError):
+    """The pool holds as many runs as it may (for the server, or for one learner)."""
+
+
+def _env_int(name: str, default: int) -> int:
+    return max(1, int(os.environ.get(name) or default))
+
+
 def pool_size() -> int:
     """Worker processes: ``DDPG_LAB_TRAINERS`` if set, else one per core."""
-    return max(1, int(os.environ.get("DDPG_LAB_TRAINERS") or os.cpu_count() or 1))
+    return _env_int("DDPG_LAB_TRAINERS", os.cpu_count() or 1)
+
+
+def max_runs() -> int:
+    """Runs learners may hold at once: ``DDPG_LAB_MAX_RUNS``, else half the machine's
+    memory over ``RUN_MB``."""
+    with open("/proc/meminfo") as f:
+        total_mb = int(f.readline().split()[1]) // 1024  # "MemTotal: N kB"
+    return _env_int("DDPG_LAB_MAX_RUNS", total_mb // 2 // RUN_MB)
+
+
+def max_runs_per_session() -> int:
+    """Runs one learner (one browser session) may hold: ``DDPG_LAB_MAX_RUNS_PER_SESSION``."""
+    return _env_int("DDPG_LAB_MAX_RUNS_PER_SESSION", RUNS_PER_SESSION)
 
 
 # ---------------------------------------------------------------- the page's side
 class RemoteRun:
-    """One trainer in one worker process, as the page sees it."""
+    """One job in one worker process, as the page sees it."""
 
-    def __init__(self, worker: _Worker, run_id: int) -> None:
-        self.worker, self.run_id = worker, run_id
+    def __init__(self, pool: Pool, worker: _Worker, run_id: int, owner: Hashable) -> None:
+        self.pool, self.worker, self.run_id, self.owner = pool, worker, run_id, owner
         self.closed = False
 
     def call(self, op: str, *args: Any) -> Any:
-        """Do ``op`` in the worker and return its answer (``RemoteError``, ``WorkerGoneError``)."""
+        """Do ``op`` in the worker and return its answer (``RemoteError``,
+        ``WorkerGoneError``, ``TimeoutError`` after ``CALL_TIMEOUT_S``)."""
         return self.worker.call(self.run_id, op, *args).result(CALL_TIMEOUT_S)
 
+    def start_and_wait(self) -> Future:
+        """Start the job; the future resolves once it stops (finished, paused, failed)."""
+        return self.worker.call(self.run_id, "start", True, prompt=False)
+
     def close(self) -> None:
-        """Forget the trainer (without waiting for the worker); again does nothing."""
+        """Forget the job (without waiting for the worker); again does nothing."""
         if self.closed:
             return
         self.closed = True
-        self.worker.runs -= 1
+        self.pool.closed(self)
         with contextlib.suppress(WorkerGoneError):
             self.worker.call(self.run_id, "drop")
 
 
 class Pool:
-    """``size`` worker processes, started when first needed and replaced when they die."""
+    """``size`` worker processes, started when first needed and replaced when they die or
+    stop answering (a watchdog thread, started with the first worker)."""
 
     def __init__(self, size: int, slice_s: float = SLICE_S) -> None:
         self._workers: list[_Worker | None] = [None] * size
         self.slice_s = slice_s
         self._lock = threading.Lock()
         self._ids = itertools.count()
+        self._owned: Counter[Hashable] = Counter()  # open runs per owner (learner)
+        self._closing = threading.Event()
+        self._watchdog: threading.Thread | None = None
 
-    def open(self, build: Build, config: Any, snapshot_fn: SnapshotFn = snapshot) -> RemoteRun:
-        """Build a trainer (or a job) with ``build(config)`` in the worker with the fewest
-        runs; its syncs answer with ``snapshot_fn(job, since)``."""
+    def open(
+        self, build: Build, config: Any, snapshot_fn: SnapshotFn, owner: Hashable = None
+    ) -> RemoteRun:
+        """Build a job with ``build(config)`` in the worker with the shortest queue; its
+        syncs answer with ``snapshot_fn(job, since)``. ``owner`` (a learner's session) is
+        counted against the caps: ``ServerFullError`` says which was reached."""
         with self._lock:
+            self._check_caps(owner)
             worker = self._least_busy()
             worker.runs += 1
-        run = RemoteRun(worker, next(self._ids))
+            self._owned[owner] += 1
+            if self._watchdog is None:
+                self._watchdog = threading.Thread(target=self._watch, name="ddpg-lab-watchdog",
+                                                  daemon=True)  # fmt: skip
+                self._watchdog.start()
+        run = RemoteRun(self, worker, next(self._ids), owner)
         try:
             run.call("build", build, config, snapshot_fn)
         except Exception:
@@ -133,8 +212,18 @@ class Pool:
             raise
         return run
 
+    def closed(self, run: RemoteRun) -> None:
+        with self._lock:
+            run.worker.runs -= 1
+            self._owned[run.owner] -= 1
+
+    def owned(self) -> int:
+        """Runs that learners hold now (the server's own jobs are not counted)."""
+        return sum(n for owner, n in self._owned.items() if owner is not None)
+
     def close(self) -> None:
-        """End every worker (their trainers with them)."""
+        """End every worker (their jobs with them) and the watchdog."""
+        self._closing.set()
         for worker in self.workers():
             worker.process.terminate()
             worker.process.wait(timeout=10)
@@ -143,11 +232,60 @@ class Pool:
         """The live workers (for tests and benches)."""
         return [w for w in self._workers if w is not None and w.alive]
 
+    def _check_caps(self, owner: Hashable) -> None:
+        if owner is None:
+            return
+        if self._owned[owner] >= max_runs_per_session():
+            raise ServerFullError(
+                f"you already have {self._owned[owner]} agents training on this server, the "
+                "most one learner may hold: press Reset on a lesson you have finished to free one"
+            )
+        if self.owned() >= max_runs():
+            raise ServerFullError(
+                f"the class server is full: it holds {self.owned()} agents, the most its memory "
+                "allows (DDPG_LAB_MAX_RUNS). Try again when a classmate has finished"
+            )
+
     def _least_busy(self) -> _Worker:
         for i, worker in enumerate(self._workers):
             if worker is None or not worker.alive:
                 self._workers[i] = _Worker(self.slice_s)
-        return min(self._workers, key=lambda w: w.runs)
+        return min(self._workers, key=lambda w: (w.late() > PING_S, w.load, w.runs))
+
+    def _watch(self) -> None:
+        """Ping every worker that has runs; kill one that is stuck (see the module)."""
+        while not self._closing.wait(PING_S):
+            for worker in self.workers():
+                if worker.stuck():
+                    worker.kill_stuck()
+                elif worker.runs:
+                    worker.ping()
+
+
+def complete(
+    build: Build, config: Any, snapshot_fn: SnapshotFn,
+    progress: Callable[[Any], None] | None = None, owner: Hashable = None,
+    poll_s: float = 0.25,
+) -> Any:  # fmt: skip
+    """Run one job in the default pool to its end and return its last snapshot, calling
+    ``progress(snapshot)`` every ``poll_s`` meanwhile (those syncs keep it from being passed
+    over as an orphan). ``RuntimeError`` with the worker's message if it failed."""
+    run = default_pool().open(build, config, snapshot_fn, owner)
+    try:
+        stopped = run.start_and_wait()
+        while True:
+            try:
+                stopped.result(poll_s)
+                break
+            except TimeoutError:
+                state = run.call("sync", None, True)
+                if progress is not None:
+                    progress(state["snap"])
+            except RemoteError as err:
+                raise RuntimeError(str(err).removeprefix("Training stopped: ")) from None
+        return run.call("sync", None, True)["snap"]
+    finally:
+        run.close()
 
 
 _POOL: Pool | None = None
@@ -181,43 +319,106 @@ class _Worker:
         )  # fmt: skip
         theirs.close()
         self.conn = Connection(ours.detach())
-        self.runs = 0  # runs placed here (``Pool`` balances on it)
+        self.runs = 0  # runs placed here
+        self.load = 0  # runs that want to train here, as of the worker's last answer
         self.alive = True
+        self._ready_at: float | None = None  # when its loop started (imports done)
         self._pending: dict[int, Future] = {}
+        self._prompt: dict[int, float] = {}  # calls to answer at once: when each was sent
+        self._stuck = False
+        self._cpu_mark: tuple[int, float] | None = None  # (oldest late call, its CPU then)
         self._ids = itertools.count()
         self._lock = threading.Lock()  # one message at a time on the pipe
         threading.Thread(target=self._read, name="ddpg-lab-pipe", daemon=True).start()
 
-    def call(self, run_id: int, op: str, *args: Any) -> Future:
+    def call(self, run_id: int, op: str, *args: Any, prompt: bool = True) -> Future:
+        """Send ``op``; ``prompt``: the worker must answer between two chunks (not only once
+        a job has stopped), and the watchdog holds it to that."""
         future: Future = Future()
         request = next(self._ids)
         message = pickle.dumps((request, run_id, op, args))
         with self._lock:
             if not self.alive:
-                raise WorkerGoneError()
+                raise WorkerGoneError(STUCK if self._stuck else ENDED)
             self._pending[request] = future
+            if prompt:
+                self._prompt[request] = time.monotonic()
             self.conn.send_bytes(message)
         return future
+
+    def late(self) -> float:
+        """Seconds the oldest call that must be answered at once has waited since the
+        worker's loop started (0: none, or it is still importing)."""
+        with self._lock:
+            oldest = min(self._prompt.values(), default=None)
+        if oldest is None or self._ready_at is None:
+            return 0.0
+        return time.monotonic() - max(oldest, self._ready_at)
+
+    def stuck(self) -> bool:
+        """Late by ``WATCHDOG_S`` having computed for half of it since the watchdog first saw
+        the call waiting, or late by ``HANG`` x ``WATCHDOG_S`` however little it computed."""
+        late = self.late()
+        with self._lock:
+            oldest = min(self._prompt, default=None, key=self._prompt.__getitem__)
+        if not late or oldest is None:
+            self._cpu_mark = None
+            return False
+        cpu = _cpu_s(self.process.pid)
+        if self._cpu_mark is None or self._cpu_mark[0] != oldest:
+            self._cpu_mark = (oldest, cpu)
+        computing = cpu - self._cpu_mark[1] >= WATCHDOG_S / 2
+        return (late >= WATCHDOG_S and computing) or late >= HANG * WATCHDOG_S
+
+    def ping(self) -> None:
+        """Send a ping, unless one is on its way."""
+        if self.late() == 0.0:
+            with contextlib.suppress(WorkerGoneError):
+                self.call(-1, "ping")
+
+    def kill_stuck(self) -> None:
+        _LOG.warning("trainer worker %s did not answer for %.0f s: killed", self.process.pid,
+                     self.late())  # fmt: skip
+        self._stuck = True
+        self.process.kill()  # the reader thread then sees the pipe end
 
     def _read(self) -> None:
         try:
             while True:
-                request, ok, value = pickle.loads(self.conn.recv_bytes())
-                future = self._pending.pop(request)
+                request, ok, value, load = pickle.loads(self.conn.recv_bytes())
+                if request == _READY:
+                    self._ready_at = time.monotonic()
+                    continue
+                with self._lock:
+                    future = self._pending.pop(request)
+                    self._prompt.pop(request, None)
+                    self.load = load
                 if ok:
                     future.set_result(value)
                 else:
                     future.set_exception(RemoteError(value))
-        except (EOFError, OSError):
+        except Exception:  # the pipe ended (EOFError, OSError) or carried nonsense
             self._died()
 
     def _died(self) -> None:
         with self._lock:
             self.alive = False
-            pending, self._pending = self._pending, {}
+            pending, self._pending, self._prompt = self._pending, {}, {}
+        with contextlib.suppress(OSError):
+            self.conn.close()
         _LOG.warning("trainer worker %s ended (%s)", self.process.pid, self.process.wait())
         for future in pending.values():
-            future.set_exception(WorkerGoneError())
+            future.set_exception(WorkerGoneError(STUCK if self._stuck else ENDED))
+
+
+def _cpu_s(pid: int) -> float:
+    """User and system CPU seconds the process has used (0 once it has gone)."""
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            fields = f.read().rsplit(")", 1)[1].split()
+    except OSError:
+        return 0.0
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
 # --------------------------------------------------------------- the worker's side
@@ -227,22 +428,31 @@ def serve(conn: Connection, slice_s: float = SLICE_S) -> None:
     It runs at a lower priority (``NICE``) than the web server, so that with every core
     training, the pages' drawing and the learners' clicks still get the CPU first.
     """
+    import ddpg_core.trainer  # noqa: F401 - what builds need, before the watchdog looks
+    from ddpg_core.nets import set_torch_threads  # here: importing the pool needs no torch
+
     os.nice(NICE)
     set_torch_threads(1)
     try:
+        conn.send_bytes(pickle.dumps((_READY, True, None, 0)))
         _Server(conn, slice_s).loop()
     except (EOFError, OSError, KeyboardInterrupt):
         return
 
 
+_LATER = object()  # an answer sent once the run stops (``start`` with ``wait``)
+_READY = -1  # the first message of a worker: its imports are done, its loop starts
+
+
 @dataclass
 class _Run:
-    trainer: Trainer  # or another job (see the module)
-    snapshot_fn: SnapshotFn = snapshot
+    job: Job
+    snapshot_fn: SnapshotFn
     running: bool = False
     error: str = ""
     seen: float = field(default_factory=time.monotonic)  # its page's latest sync
     slice_s: float = 0.0  # training time in its current share
+    waiting: list[int] = field(default_factory=list)  # requests answered when it stops
 
 
 class _Server:
@@ -272,12 +482,12 @@ class _Server:
         started = time.perf_counter()
         done = 0
         try:
-            done = head.trainer.run(budget_s=CHUNK_S)
+            done = head.job.run(CHUNK_S)
         except Exception as err:  # the run stops with a message; the worker goes on
             _LOG.exception("training stopped")
             head.error = f"Training stopped: {err}"
         head.slice_s += time.perf_counter() - started
-        if head.error or not done:  # failed, diverged, or (a job) finished
+        if head.error or not done:  # failed, diverged, or finished
             self._stop(trainable[0])
         elif head.slice_s >= self.slice_s and len(trainable) > 1:
             head.slice_s = 0.0
@@ -285,9 +495,14 @@ class _Server:
             self.queue.append(trainable[0])
 
     def _stop(self, run_id: int) -> None:
-        self.runs[run_id].running = False
+        run = self.runs[run_id]
+        run.running = False
         if run_id in self.queue:
             self.queue.remove(run_id)
+        why = run.error.removeprefix("Training stopped: ")
+        for request in run.waiting:
+            self._send(request, not run.error, why or None)
+        run.waiting = []
 
     def _position(self, run_id: int) -> int | None:
         trainable = self._trainable()
@@ -297,49 +512,50 @@ class _Server:
     def _answer(self, data: bytes) -> None:
         request, run_id, op, args = pickle.loads(data)
         try:
-            answer = (request, True, getattr(self, f"_do_{op}")(run_id, *args))
+            answer = getattr(self, f"_do_{op}")(run_id, *args)
         except Exception as err:  # carried back to the caller as its message
-            answer = (request, False, str(err) or type(err).__name__)
-        self.conn.send_bytes(pickle.dumps(answer))
+            self._send(request, False, str(err) or type(err).__name__)
+            return
+        if answer is _LATER:
+            self.runs[run_id].waiting.append(request)
+        else:
+            self._send(request, True, answer)
+
+    def _send(self, request: int, ok: bool, value: Any) -> None:
+        self.conn.send_bytes(pickle.dumps((request, ok, value, len(self._trainable()))))
+
+    def _do_ping(self, run_id: int) -> None:
+        return None
 
     def _do_build(self, run_id: int, build: Build, config: Any, snapshot_fn: SnapshotFn) -> None:
         self.runs[run_id] = _Run(build(config), snapshot_fn)
 
     def _do_drop(self, run_id: int) -> None:
-        if run_id in self.queue:
-            self.queue.remove(run_id)
+        if run_id in self.runs:
+            self.runs[run_id].error = "the run was closed"
+            self._stop(run_id)
         self.runs.pop(run_id, None)
 
-    def _do_start(self, run_id: int) -> None:
+    def _do_start(self, run_id: int, wait: bool = False) -> object:
         run = self.runs[run_id]
         run.running, run.error, run.seen = True, "", time.monotonic()
         if run_id not in self.queue:
             self.queue.append(run_id)
+        return _LATER if wait else None
 
     def _do_pause(self, run_id: int) -> None:
         self._stop(run_id)
-        on_pause = getattr(self.runs[run_id].trainer, "on_pause", None)  # a Trainer's: its
-        if on_pause is not None:  # last update recorded (``Trainer.on_pause``)
-            on_pause()
-
-    def _do_step(self, run_id: int, steps: int) -> int:
-        return self.runs[run_id].trainer.step(steps)
+        self.runs[run_id].job.pause()
 
     def _do_apply(self, run_id: int, fn: Callable[..., Any], *args: Any) -> Any:
-        return fn(self.runs[run_id].trainer, *args)
+        return fn(self.runs[run_id].job, *args)
 
-    def _do_config(self, run_id: int, config: Any) -> None:
-        self.runs[run_id].trainer.set_config(config)
-
-    def _do_checkpoint(self, run_id: int) -> bytes:
-        return checkpoint_bytes(self.runs[run_id].trainer)
-
-    def _do_sync(self, run_id: int, since: dict, watched: bool) -> dict[str, Any]:
+    def _do_sync(self, run_id: int, since: Any, watched: bool) -> dict[str, Any]:
         run = self.runs[run_id]
         if watched:
             run.seen = time.monotonic()
         return {
-            "snap": run.snapshot_fn(run.trainer, since),
+            "snap": run.snapshot_fn(run.job, since),
             "running": run.running,
             "error": run.error,
             "position": self._position(run_id) if run.running else None,

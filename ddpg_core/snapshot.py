@@ -1,11 +1,21 @@
-"""A trainer's progress as compact, picklable deltas, and a replica that draws from them.
+"""A live Trainer as a worker's job, its progress as compact deltas, and the replica that
+draws them.
 
-When a trainer trains in another process (``ddpg_core.pool``), the page keeps a *replica*:
-a Trainer built by the same recipe that never trains. Each redraw asks for what changed
-since the replica's ``mark`` and applies it::
+**The job.** In a worker process (``ddpg_core.pool``) a page's Trainer is wrapped in a
+``TrainerJob``, which holds what the buttons mean: Train trains until ``max_steps`` (the
+server's cap on one agent, ``MAX_STEPS``); Step trains ``n`` more steps, the last one's
+update recorded (``Trainer.run(record_last=True)``), in the same fair turns as Train;
+Pause, with ``look_inside``, takes one more recorded step (``Trainer.on_pause``). The page
+reaches it through these module functions, each ``pool``'s ``apply`` of a picklable
+function: ``set_steps``, ``configure``, ``checkpoint_file``, and ``on_trainer(fn)`` for
+any ``fn(trainer, ...)`` of the instruments. ``job(build)`` turns a Trainer recipe into
+the job's recipe.
 
-    snap = snapshot(trainer, mark(replica))   # in the training process
-    apply(replica, snap)                      # in the page's process
+**The deltas.** The page keeps a *replica*: a Trainer built by the same recipe that never
+trains. Each redraw asks for what changed since the replica's ``mark`` and applies it::
+
+    snap = job_snapshot(job, mark(replica))    # in the training process
+    apply(replica, snap)                       # in the page's process
 
 A snapshot holds the new tail of the History (episodes, evaluations, metric rows, noise),
 the counters, the current observation and physical state, the last episode's states, and
@@ -18,15 +28,76 @@ The replay buffer, the optimisers and the random generators stay with the traine
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from functools import partial
 from typing import Any
 
 import numpy as np
 
+from ddpg_core.checkpoint import checkpoint_bytes
 from ddpg_core.envs import physical_state, set_physical_state
 from ddpg_core.trainer import Trainer
 
 Mark = dict[str, Any]
 Snapshot = dict[str, Any]
+MAX_STEPS = 1_000_000  # env steps one live agent trains on the class server, at most
+
+
+class TrainerJob:
+    """A Trainer as a worker's job: Train up to ``max_steps``, or Step to a target."""
+
+    def __init__(self, trainer: Trainer, max_steps: int = MAX_STEPS) -> None:
+        self.trainer, self.max_steps = trainer, max_steps
+        self.until: int | None = None  # a Step's target (env steps), while one runs
+
+    def run(self, budget_s: float) -> int:
+        """Train for about ``budget_s`` seconds towards the Step's target or the cap; 0
+        once there (or diverged): the pool then stops the run."""
+        trainer = self.trainer
+        left = min(self.until or self.max_steps, self.max_steps) - trainer.steps
+        if left <= 0 or trainer.diverged:
+            self.until = None
+            return 0
+        return trainer.run(steps=left, budget_s=budget_s, record_last=self.until is not None)
+
+    def pause(self) -> None:
+        self.until = None
+        self.trainer.on_pause()
+
+
+def job(build: Callable[[Any], Trainer]) -> Callable[[Any], TrainerJob]:
+    """The recipe of the job around ``build(config)``'s Trainer, up to ``MAX_STEPS`` as it
+    is now (it pickles, as ``build`` does)."""
+    return partial(_make_job, build, MAX_STEPS)
+
+
+def _make_job(build: Callable[[Any], Trainer], max_steps: int, config: Any) -> TrainerJob:
+    return TrainerJob(build(config), max_steps)
+
+
+def set_steps(job: TrainerJob, steps: int) -> None:
+    """Step: the next ``start`` trains ``steps`` more env steps (at most to the cap)."""
+    job.until = job.trainer.steps + steps
+
+
+def configure(job: TrainerJob, config: Any) -> None:
+    """Live knobs for the next chunk (``Trainer.set_config``)."""
+    job.trainer.set_config(config)
+
+
+def checkpoint_file(job: TrainerJob) -> bytes:
+    """The trainer's checkpoint file, optimiser state included."""
+    return checkpoint_bytes(job.trainer)
+
+
+def on_trainer(job: TrainerJob, fn: Callable[..., Any], *args: Any) -> Any:
+    """``fn(trainer, *args)`` on the job's trainer (the instruments' functions)."""
+    return fn(job.trainer, *args)
+
+
+def job_snapshot(job: TrainerJob, since: Mark) -> Snapshot:
+    """``snapshot`` of the job's trainer: the pool's ``snapshot_fn`` for a live trainer."""
+    return snapshot(job.trainer, since)
 
 
 def mark(trainer: Trainer) -> Mark:
@@ -82,9 +153,7 @@ def snapshot(trainer: Trainer, since: Mark) -> Snapshot:
 
 def apply(replica: Trainer, snap: Snapshot) -> None:
     """Bring ``replica`` (built as the trainer was) up to the trainer's ``snapshot``."""
-    if snap["config"] != replica.config:
-        replica.agent.configure(snap["config"])
-        replica.config = snap["config"]
+    replica.configure(snap["config"])
     history = replica.history
     history.episodes.extend(snap["episodes"])
     history.evals.extend(snap["evals"])

@@ -168,8 +168,14 @@ class Trainer:
     def _take_pending(self) -> None:
         """Apply the knobs handed over by ``set_config`` since the last chunk."""
         if self._pending is not None:
-            self.agent.configure(self._pending)
-            self.config, self._pending = self._pending, None
+            self.configure(self._pending)
+            self._pending = None
+
+    def configure(self, config: AgentConfig) -> None:
+        """Apply new live knobs now (between chunks: ``set_config`` hands them over)."""
+        if config != self.config:
+            self.agent.configure(config)
+            self.config = config
 
     def step(self, steps: int) -> int:
         """The Step button: ``steps`` env steps, the last one's update recorded."""

@@ -1,5 +1,7 @@
 """Lesson 2: a planner with the true model (MPC) against a model-free learner (DDPG)."""
 
+from functools import partial
+
 import numpy as np
 import streamlit as st
 
@@ -11,13 +13,14 @@ from ddpg_core.planning import (
     EPISODE_STEPS,
     UPRIGHT_RAD,
     UPRIGHT_STEPS,
+    Episode,
     MPCConfig,
     MPCPlanner,
     PendulumRun,
     StartsResult,
     evaluate_on_starts,
-    evaluate_planner,
     pendulum_dynamics,
+    plan_episodes,
     seconds_per_action,
 )
 from ddpg_core.trainer import Trainer, recipe
@@ -25,6 +28,7 @@ from ddpg_core.ui import live_trainer, show_source
 from ddpg_core.ui.entry import require_app_navigation
 from ddpg_core.ui.experiment import experiments_section
 from ddpg_core.ui.links import link_choice, link_number, settings_link
+from ddpg_core.ui.live import session_owner
 
 require_app_navigation()
 
@@ -35,6 +39,25 @@ EVAL_STARTS = 5  # DDPG's evaluation below, and the planner's, use the same 5 fi
 EVAL_EVERY = 1_000
 SOLVED = solve_threshold(ENV_ID)
 SOLVED_TEXT = f"{SOLVED:,.0f}".replace("-", "−")  # a true minus sign, as in the text
+STEP_BUDGET_S = 1.0  # planning per click here, in the web server (whole episodes: a worker)
+
+
+def planned(bar, total: int, done: int) -> None:
+    """A progress bar for episodes planned in a trainer process."""
+    bar.progress(done / total, text=f"Planning in a trainer process: episode {done + 1} of {total}")
+
+
+def in_trainer(key: str, episodes: int, plan) -> None:
+    """``st.session_state[key] = plan(progress=...)``, planned in a trainer process while a
+    bar shows how far it is; a failure (a full server, a worker that died) is a message."""
+    bar = st.progress(0.0, text="Planning...")
+    try:
+        st.session_state[key] = plan(progress=partial(planned, bar, episodes))
+    except (RuntimeError, TimeoutError) as err:
+        st.error(f"The planner could not run: {err}.")
+    finally:
+        bar.empty()
+
 
 st.title("2 · Model-free vs model-based")
 st.markdown(
@@ -197,9 +220,9 @@ b3.button(
     key="mb.finish",
     on_click=mpc.run,
     args=(EPISODE_STEPS,),
-    kwargs={"budget_s": 5.0},
+    kwargs={"budget_s": STEP_BUDGET_S},
     disabled=mpc.done,
-    help="Runs to step 200, or for 5 seconds if planning is slow (then press again).",
+    help=f"Runs to step 200, or for {STEP_BUDGET_S:g} s if planning is slow (then press again).",
 )
 b4.button("Reset", key="mb.reset", on_click=new_mpc_run, help="A new episode from a new start.")
 
@@ -243,11 +266,10 @@ with st.expander("How far must the planner look ahead?"):
         "Predict first: from which H on does the planner get the pendulum up?"
     )
     if st.button("Run the horizons", key="mb.sweep"):
-        with st.spinner("Planning five episodes..."):
-            st.session_state["mb.sweep_rows"] = [
-                evaluate_planner(MPCConfig(method, h, samples, iterations, elite_frac), seed=0)
-                for h in SWEEP_HORIZONS
-            ]
+        episodes = [Episode(MPCConfig(method, h, samples, iterations, elite_frac))
+                    for h in SWEEP_HORIZONS]  # fmt: skip
+        plan = partial(plan_episodes, episodes, in_pool=True, owner=session_owner())
+        in_trainer("mb.sweep_rows", len(episodes), plan)
     if "mb.sweep_rows" in st.session_state:
         st.dataframe(
             [
@@ -274,13 +296,8 @@ st.markdown(
 
 
 def evaluate_mpc() -> None:
-    bar = st.progress(0.0, text="Planning...")
-    st.session_state["mb.eval"] = evaluate_on_starts(
-        mpc_config,
-        EVAL_STARTS,
-        progress=lambda i: bar.progress(i / EVAL_STARTS, text=f"start {i} of {EVAL_STARTS}"),
-    )
-    bar.empty()
+    plan = partial(evaluate_on_starts, mpc_config, EVAL_STARTS, in_pool=True, owner=session_owner())
+    in_trainer("mb.eval", EVAL_STARTS, plan)
 
 
 if st.button(

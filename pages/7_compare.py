@@ -4,9 +4,10 @@ import streamlit as st
 
 from ddpg_core.agents.ddpg import DDPGAgent, preset_for
 from ddpg_core.batched import BatchedLearner
-from ddpg_core.compare import NAMED, ComparisonSpec, about, variant
+from ddpg_core.compare import NAMED, ComparisonSpec, about, learner_limits, variant
 from ddpg_core.config import ConfigError
 from ddpg_core.envs import BALANCE_ID, SWINGUP_ID
+from ddpg_core.limits import LimitError
 from ddpg_core.ui import equation_beside_code
 from ddpg_core.ui.compare import live_comparison
 from ddpg_core.ui.entry import require_app_navigation
@@ -18,6 +19,7 @@ from ddpg_core.ui.links import (
     link_text,
     settings_link,
 )
+from ddpg_core.ui.markup import plain
 from ddpg_core.viz import BANDS
 
 require_app_navigation()
@@ -93,17 +95,20 @@ settings_link()
 
 texts = [f"target_copy_every={copy_every}" if n == "hard-copy" and copy_every != 100 else n
          for n in chosen]  # fmt: skip
-problem = ""
 if custom.strip():
     try:
         variant(custom, env_id)
         texts.append(custom.strip())
     except ConfigError as err:
-        problem = f"The custom variant was not added: {err}."
-if problem:
-    st.error(problem)
+        st.error(f"The custom variant was not added: {plain(str(err))}.")
 if not 2 <= len(texts) <= 5:
     st.warning("Pick 2 to 5 variants (the custom one counts) to compare them.")
+    st.stop()
+spec = ComparisonSpec(env_id, tuple(texts), seeds, steps)
+try:
+    learner_limits(spec)
+except LimitError as err:
+    st.error(f"This comparison cannot run on the class server: {err}.", icon=":material/block:")
     st.stop()
 
 band_col, seed_col = st.columns(2)
@@ -125,7 +130,6 @@ st.markdown(
     "measurements (Pendulum, 5 to 20 agents) a batch took 30–40 % of the time of training "
     "its agents one after another (the engine is below)."
 )
-spec = ComparisonSpec(env_id, tuple(texts), seeds, steps)
 live_comparison(spec, band, per_seed)
 
 # ------------------------------------------------------------------------ engine

@@ -242,7 +242,7 @@ def test_tabular_update_is_the_q_learning_rule():
         (
             "ddpg",
             {"critic_action_layer": 2, "hidden_sizes": (64,)},
-            "hidden_sizes must be 2 or more",
+            "hidden_sizes must be 2 to 4 layer widths",
         ),
         ("ddpg", {"batch_size": 0}, "batch_size must be in"),
         ("ddpg", {"actor_lr": float("nan")}, "actor_lr must be in"),

@@ -277,7 +277,7 @@ def _live_script(fail: str) -> None:
 
 @pytest.mark.parametrize(
     ("fail", "message"),
-    [("build", "Could not start training: no such robot"),
+    [("build", "Could not build the agent: no such robot"),
      ("render", "Could not draw the charts: 'missing chart'"),
      ("diverged", "Training diverged: critic loss became nan at step 51.")],
 )  # fmt: skip

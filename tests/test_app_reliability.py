@@ -5,6 +5,7 @@ Reset recovers and the other pages still render."""
 
 import io
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -38,6 +39,11 @@ def _trainer(at: AppTest) -> Trainer:
     return at.session_state["live_trainer.ddpg"].trainer
 
 
+def _read(markdown: str) -> str:
+    """A notice as the learner reads it: the page escapes every mark of a file's strings."""
+    return re.sub(r"\\(.)", r"\1", markdown)
+
+
 def _ok(at: AppTest) -> AppTest:
     assert not at.exception, at.exception
     return at
@@ -67,7 +73,7 @@ def test_uploaded_checkpoint_acts_like_the_original(ddpg, trained):
     loaded = _trainer(ddpg)
     assert loaded is not before and not ddpg.error
     np.testing.assert_array_equal(loaded.agent.act_batch(OBS), trained.agent.act_batch(OBS))
-    text = ddpg.success[0].value
+    text = _read(ddpg.success[0].value)
     assert "agent.pt" in text and "DDPG" in text and "Pendulum-v1" in text
     assert f"trained for {trained.steps:,} steps" in text
     assert _metric(ddpg, "Eval return") != "–"  # the loaded actor was evaluated at once
@@ -116,10 +122,13 @@ def _other(algo: str, env_id: str = "Pendulum-v1", preset: str | None = None) ->
     ],
     ids=["text", "truncated", "pickle", "other-algo", "other-env", "other-networks"],
 )  # fmt: skip
-def test_bad_files_are_refused_in_words(ddpg, trained, make_bytes, says, capsys):
+def test_bad_files_are_refused_in_words(ddpg, trained, make_bytes, says, capsys, monkeypatch):
+    # the upload's child process refuses as load_checkpoint does (tests/test_hostile.py);
+    # here the page's own words, without a fresh interpreter per file
+    monkeypatch.setattr("ddpg_core.ui.checkpoints.check_in_child", lambda data: None)
     before = _trainer(ddpg)
     _upload(ddpg, "found.pt", make_bytes(checkpoint_bytes(trained)))
-    errors = [e.value for e in ddpg.error]
+    errors = [_read(e.value) for e in ddpg.error]
     assert len(errors) == 1 and errors[0].startswith("found.pt was not loaded: "), errors
     assert says in errors[0] and not ddpg.success
     assert _trainer(ddpg) is before  # the page keeps its own agent

@@ -68,9 +68,9 @@ def test_bad_files_are_refused(trained, make_bytes, message, capsys):
 
 
 def test_size_limit_and_missing_file(tmp_path, monkeypatch):
-    monkeypatch.setattr("ddpg_core.checkpoint.MAX_BYTES", 10)
-    with pytest.raises(CheckpointError, match="at most 50 MB"):
-        load_checkpoint(b"x" * 11)
+    monkeypatch.setattr("ddpg_core.checkpoint.MAX_BYTES", 10 * 2**20)
+    with pytest.raises(CheckpointError, match="at most 10 MB"):
+        load_checkpoint(b"x" * (10 * 2**20 + 1))
     with pytest.raises(CheckpointError, match="cannot read"):
         load_checkpoint(tmp_path / "nope.pt")
 
@@ -78,7 +78,12 @@ def test_size_limit_and_missing_file(tmp_path, monkeypatch):
 def test_contents_that_do_not_fit_are_refused(trained):
     payload = load_checkpoint(checkpoint_bytes(trained))
     payload["config"]["hidden_sizes"] = [8]
-    with pytest.raises(CheckpointError, match="do not fit"):
+    with pytest.raises(CheckpointError, match="the agent → actor does not have the entries"):
+        trainer_from_checkpoint(payload)
+    payload["config"]["hidden_sizes"] = [8, 8]
+    with pytest.raises(
+        CheckpointError, match=r"body.0.weight should be a tensor of shape \(8, 3\)"
+    ):
         trainer_from_checkpoint(payload)
 
 

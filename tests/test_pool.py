@@ -8,13 +8,24 @@ import time
 import numpy as np
 import pytest
 
+from ddpg_core import snapshot
 from ddpg_core.agents import get_algo
 from ddpg_core.pool import ORPHAN_S, Pool, RemoteError, WorkerGoneError, _Server
-from ddpg_core.snapshot import apply, mark
+from ddpg_core.snapshot import apply, job_snapshot, mark
 from ddpg_core.trainer import recipe
 
 DDPG = recipe("ddpg", "Pendulum-v1", seed=0)
 QLEARN = recipe("qlearning", "Pendulum-v1", eval_every=10**6, eval_episodes=1)
+
+
+def _open(pool, build, config):
+    return pool.open(snapshot.job(build), config, job_snapshot)
+
+
+def _step(run, steps: int) -> None:
+    """The Step button: the job's target, then train until the worker says it stopped."""
+    run.call("apply", snapshot.set_steps, steps)
+    run.start_and_wait().result(60)
 
 
 @pytest.fixture
@@ -36,21 +47,22 @@ def _timeless(history: dict) -> dict:
 
 def test_a_trainer_in_a_worker_trains_what_it_would_train_here(pool):
     config = get_algo("ddpg").config()
-    run = pool.open(DDPG, config)
-    assert run.call("step", 700) == 700
+    run = _open(pool, DDPG, config)
+    _step(run, 700)
     replica, here = DDPG(config), DDPG(config)
     _synced(run, replica)
+    assert replica.steps == 700
     here.run(steps=700)
     assert _timeless(replica.history.to_dict()) == _timeless(here.history.to_dict())
     states = np.stack([here.obs, -here.obs])
     assert np.array_equal(replica.agent.act_batch(states), here.agent.act_batch(states))
-    payload = run.call("checkpoint")  # the worker's own trainer, optimiser state included
+    payload = run.call("apply", snapshot.checkpoint_file)  # optimiser state included
     assert payload[:4] == b"PK\x03\x04"
 
 
 def test_runs_on_one_core_take_turns_and_each_knows_its_place(pool):
     config = get_algo("qlearning").config()
-    runs = [pool.open(QLEARN, config) for _ in range(3)]
+    runs = [_open(pool, QLEARN, config) for _ in range(3)]
     replicas = [QLEARN(config) for _ in runs]
     for run in runs:
         run.call("start")
@@ -67,7 +79,7 @@ def test_runs_on_one_core_take_turns_and_each_knows_its_place(pool):
 
 def test_a_run_whose_page_stopped_syncing_is_passed_over_and_keeps_its_place(pool):
     config = get_algo("qlearning").config()
-    run, replica = pool.open(QLEARN, config), QLEARN(config)
+    run, replica = _open(pool, QLEARN, config), QLEARN(config)
     run.call("start")
     time.sleep(ORPHAN_S + 0.5)  # nobody syncs: the worker stops training it
     state = _synced(run, replica, watched=False)
@@ -82,22 +94,24 @@ def test_a_run_whose_page_stopped_syncing_is_passed_over_and_keeps_its_place(poo
 
 def test_a_failure_in_the_worker_comes_back_as_its_message(pool):
     with pytest.raises(RemoteError, match="NoSuchEnv"):
-        pool.open(recipe("ddpg", "NoSuchEnv-v0"), get_algo("ddpg").config())
-    run = pool.open(DDPG, get_algo("ddpg").config())  # the worker goes on
-    assert run.call("step", 10) == 10
+        _open(pool, recipe("ddpg", "NoSuchEnv-v0"), get_algo("ddpg").config())
+    run = _open(pool, DDPG, get_algo("ddpg").config())  # the worker goes on
+    _step(run, 10)
+    assert run.call("sync", mark(DDPG(get_algo("ddpg").config())), True)["snap"]["steps"] == 10
 
 
 def test_a_killed_worker_fails_its_runs_and_a_fresh_one_takes_its_place(pool):
     config = get_algo("qlearning").config()
-    run = pool.open(QLEARN, config)
+    run = _open(pool, QLEARN, config)
     pid = run.worker.process.pid
     os.kill(pid, signal.SIGKILL)
-    with pytest.raises(WorkerGoneError, match="Reset"):
+    with pytest.raises(WorkerGoneError, match=r"ended.*Reset"):
         for _ in range(50):  # until the pipe reports the end
-            run.call("step", 1)
+            _step(run, 1)
             time.sleep(0.1)
-    again = pool.open(QLEARN, config)
-    assert again.worker.process.pid != pid and again.call("step", 5) == 5
+    again = _open(pool, QLEARN, config)
+    assert again.worker.process.pid != pid
+    _step(again, 5)
 
 
 class _Page:
@@ -136,7 +150,7 @@ def test_the_worker_answers_a_page_between_two_chunks_of_training():
     events: list[str] = []
     page = _Page(events)
     server = _Server(page, slice_s=1.0)
-    server._do_build(0, lambda config: _Job(page), None, lambda trainer, since: {})
+    server._do_build(0, lambda config: _Job(page), None, lambda job, since: {})
     server._do_start(0)
     with pytest.raises(KeyboardInterrupt):
         server.loop()

@@ -97,6 +97,9 @@ class ArmRun:
             self.result = _seed_run(trainer)
         return max(done, 1)
 
+    def pause(self) -> None:
+        """Nothing to do: an experiment's runs are not paused by a page."""
+
 
 def arm_snapshot(job: ArmRun, since: Any) -> dict[str, Any]:
     """What the caller needs of a job: its steps so far, and its SeedRun once finished."""

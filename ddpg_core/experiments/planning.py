@@ -27,7 +27,7 @@ def _plan_all(configs: dict[str, MPCConfig], progress: Progress) -> dict[str, St
         def tick(done: int, i=i, label=label) -> None:
             progress((i * N_STARTS + done) / total, f"{label}: start {done} of {N_STARTS}")
 
-        out[label] = _evaluate(config, N_STARTS, PLANNER_SEED, tick)
+        out[label] = _evaluate(config, N_STARTS, PLANNER_SEED, tick, in_pool=True)
     progress(1.0, "done")
     return out
 

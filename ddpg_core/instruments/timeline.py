@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+import torch
 
 MAX_SNAPSHOTS = 50
 MAX_BYTES = 16_000_000  # per run, on each side: the paper's 400-300 networks fit 16 snapshots
@@ -33,21 +34,26 @@ class AgentSnapshot:
 
     @property
     def nbytes(self) -> int:
-        tensors = [t for v in self.weights.values() if isinstance(v, dict) for t in v.values()]
+        tensors = [t for v in self.weights.values() if isinstance(v, dict) for t in v.values()
+                   if isinstance(t, torch.Tensor)]  # fmt: skip
         return sum(t.numel() * t.element_size() for t in tensors) + sum(
             s.nbytes for s in self.episode
         )
 
 
 def online_weights(agent) -> dict[str, Any]:
-    """A copy of the agent's drawing state without its target networks."""
+    """A copy of the agent's drawing state without its target networks (a network's
+    tensors cloned; other entries, such as TD3's counters, as they are)."""
     weights = agent.drawing_state()["weights"]
     return {
-        name: {k: t.detach().clone() for k, t in value.items()} if isinstance(value, dict)
-        else value
+        name: {k: _copied(v) for k, v in value.items()} if isinstance(value, dict) else value
         for name, value in weights.items()
         if not name.endswith("_targ")
-    }  # fmt: skip
+    }
+
+
+def _copied(value: Any) -> Any:
+    return value.detach().clone() if isinstance(value, torch.Tensor) else value
 
 
 @dataclass

@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 import torch
 
-from ddpg_core.agents import DDPGAgent, DQNAgent
+from ddpg_core.agents import DDPGAgent, DPGAgent, DQNAgent
 from ddpg_core.buffers import Batch
 from ddpg_core.nets import Actor, evaluating
 
@@ -53,18 +53,21 @@ def traced_update(
     agent: Any, batch: Batch, *, step: int, update: int, extra: bool = False
 ) -> tuple[dict[str, float], UpdateRecord]:
     """``agent.update(batch)``, once, and the record of what it computed."""
-    for cls, (kind, tracer) in _TRACERS.items():
-        if isinstance(agent, cls):
-            stats, rows, totals = tracer(agent, batch)
-            record = UpdateRecord(
-                kind, step, update, extra, agent.config.gamma, _target_rule(agent), rows, totals
-            )
-            return stats, record
-    raise TypeError(f"no update view for {type(agent).__name__}")
+    if not can_trace(agent):
+        raise TypeError(f"no update view for {type(agent).__name__}")
+    kind, tracer = _TRACERS[type(agent)]
+    stats, rows, totals = tracer(agent, batch)
+    record = UpdateRecord(
+        kind, step, update, extra, agent.config.gamma, _target_rule(agent), rows, totals
+    )
+    return stats, record
 
 
 def can_trace(agent: Any) -> bool:
-    return isinstance(agent, tuple(_TRACERS))
+    """Whether this agent's own class has a tracer. Not its subclasses: a subclass changes
+    the update (TD3's twin critics, smoothed target and delayed actor are not DDPG's), so
+    DDPG's tracer would record numbers that TD3 never computed."""
+    return type(agent) in _TRACERS
 
 
 # ------------------------------------------------------------------ capturing
@@ -243,5 +246,6 @@ def _transition(batch: Batch) -> dict[str, np.ndarray]:
 
 _TRACERS: dict[type, tuple[str, Tracer]] = {
     DDPGAgent: ("actor-critic", _trace_actor_critic),
+    DPGAgent: ("actor-critic", _trace_actor_critic),  # DDPG's update, stabilisers off
     DQNAgent: ("dqn", _trace_dqn),
 }

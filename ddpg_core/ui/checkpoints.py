@@ -7,10 +7,13 @@ Usage, after ``live_trainer("ddpg", ...)`` on the same page::
 
 The download is a deferred ``st.download_button``: the checkpoint is serialised only when
 the learner clicks it (never on a training tick), and only while training is paused, so
-the file is a consistent snapshot. An upload replaces the trainer of this session's
-LiveRun (no other session sees it) when the file is a checkpoint of the page's algorithm,
-environment and network settings; otherwise the learner is told, in an ``st.error``, what
-is wrong and what to change. Never a traceback.
+the file is a consistent snapshot (from the worker; once the worker has gone, from the
+page's copy of the networks). An upload is hostile until parsed: it is first loaded in a
+child process with capped memory and time (``checkpoint.check_in_child``), then here; it
+replaces the trainer of this session's LiveRun (no other session sees it) when the file
+is a checkpoint of the page's algorithm, environment and network settings; otherwise the
+learner is told, in an ``st.error``, what is wrong and what to change. Never a traceback,
+and nothing from the file (its name, its environment) is rendered as Markdown.
 
 The widgets have keys ``<key>.download`` and ``<key>.upload``.
 """
@@ -29,6 +32,7 @@ from ddpg_core.agents import ALGOS, get_algo
 from ddpg_core.checkpoint import (
     MAX_BYTES,
     CheckpointError,
+    check_in_child,
     checkpoint_recipe,
     load_checkpoint,
     trainer_from_checkpoint,
@@ -36,6 +40,7 @@ from ddpg_core.checkpoint import (
 from ddpg_core.config import ConfigError, from_dict, structural_changes
 from ddpg_core.trainer import Trainer
 from ddpg_core.ui.live import live_run
+from ddpg_core.ui.markup import plain
 from ddpg_core.ui.widgets import _short, label
 from ddpg_core.ui.worker import LiveRun
 
@@ -90,6 +95,11 @@ def _download(key: str, run: LiveRun | None) -> None:
     )
     if blocked:
         st.caption(blocked)
+    elif run is not None and not run.alive:
+        st.caption(
+            "The trainer's worker has gone, so the file is made from this page's copy of the "
+            "networks as last drawn, with a fresh optimiser."
+        )
 
 
 def _why_no_download(run: LiveRun | None) -> str:
@@ -125,7 +135,8 @@ def _upload(key: str, run: LiveRun | None) -> None:
     notice: Notice | None = st.session_state.get(_notice_key(key))
     if notice and run and notice.applies_to(run.trainer):
         show = st.success if notice.level == "success" else st.error
-        show(notice.text, icon=":material/check_circle:" if notice.level == "success" else None)
+        icon = ":material/check_circle:" if notice.level == "success" else None
+        show(plain(notice.text, most=2_000), icon=icon)  # it quotes the file's own strings
 
 
 def _on_upload(key: str) -> None:
@@ -144,13 +155,16 @@ def _load_into(run: LiveRun, file: UploadedFile) -> Notice:
     if current is None:
         return Notice("error", "This page has no agent to replace: press Reset first.", None)
     try:
-        payload = load_checkpoint(file.getvalue())
+        data = file.getvalue()
+        check_in_child(data)  # a file that would blow up takes only a child process with it
+        payload = load_checkpoint(data)
         _check_fits(payload, current, run.config)
         options = dict(
             eval_every=current.eval_every, eval_episodes=current.eval_episodes,
             log_every=current.log_every, record_states=current.record_states,
         )  # fmt: skip
         loaded = trainer_from_checkpoint(payload, **options)
+        loaded.configure(run.config)  # the page's live knobs, as the worker's copy will have
         text = _loaded_text(file.name, payload, loaded, loaded.evaluate()["return_mean"])
     except CheckpointError as err:
         return Notice("error", f"{file.name} was not loaded: {err}.", weakref.ref(current))

@@ -18,11 +18,25 @@ import streamlit as st
 from ddpg_core import compare, viz
 from ddpg_core.compare import Comparison, ComparisonSpec
 from ddpg_core.evaluation import solve_threshold
-from ddpg_core.ui.live import DRAW_S, Button, _connected, _waiting, button_row, server_pace
+from ddpg_core.pool import Build
+from ddpg_core.ui.live import (
+    DRAW_S,
+    Button,
+    _connected,
+    _waiting,
+    button_row,
+    server_pace,
+    session_owner,
+)
 from ddpg_core.ui.worker import LiveRun, Mirror
 
+
+def _itself(build: Build) -> Build:
+    return build  # a Comparison is its own job
+
+
 KEY = "compare"
-COMPARISON = Mirror(compare.mark, compare.apply, compare.snapshot)
+COMPARISON = Mirror(compare.mark, compare.apply, compare.snapshot, _itself)
 
 
 def live_comparison(spec: ComparisonSpec, band: str, per_seed: bool) -> Comparison | None:
@@ -40,7 +54,8 @@ def _sync(spec: ComparisonSpec) -> LiveRun:
     if run is None or run.config != spec:
         restarted = run is not None and run.trainer is not None and run.trainer.steps > 0
         if run is None:
-            run = st.session_state[f"live_comparison.{KEY}"] = LiveRun(spec, mirror=COMPARISON)
+            run = LiveRun(spec, mirror=COMPARISON, owner=session_owner())
+            st.session_state[f"live_comparison.{KEY}"] = run
         run.config = spec
         run.rebuild(Comparison)
         if restarted:

@@ -72,8 +72,9 @@ def _run(exp: Experiment, prediction: int) -> None:
     bar = st.progress(0.0, text="Starting...")
     try:
         result = exp.run(lambda fraction, text: bar.progress(min(fraction, 1.0), text=text))
-    except WorkerGoneError:
-        st.error("The experiment stopped: its worker process ended. Run it again.")
+    except WorkerGoneError as gone:
+        how = "did not answer and was restarted" if gone.stuck else "ended"
+        st.error(f"The experiment stopped: its worker process {how}. Run it again.")
         return
     except (RuntimeError, TimeoutError) as err:  # a run failed, or its worker did not answer
         st.error(f"The experiment stopped: {err or 'a trainer process did not answer'}. Run it "

@@ -204,6 +204,9 @@ def replay_contents(key: str, trainer: Trainer, env_id: str) -> None:
     if not trainer.config.replay:
         st.caption("Replay is off: there is no buffer, only the transition just seen.")
         return
+    if trainer.steps == 0:  # a new or loaded agent's buffer: empty (and no worker to ask yet)
+        st.caption("The buffer fills from the first step on.")
+        return
     run = live_run(key)
     token = (id(trainer), trainer.steps, trainer.updates)
     view = session_memo(

@@ -36,8 +36,9 @@ import streamlit as st
 from streamlit.delta_generator import DeltaGenerator
 from streamlit.runtime.scriptrunner import get_script_run_ctx
 
+from ddpg_core.ui.markup import code, cut, plain
+
 SHOWN_CHARS = 40  # a value longer than this is cut in the notice
-MARKUP = set("\\`*_[]()<>#|~$!{}")  # escaped in the notice's reasons
 
 
 @dataclass(frozen=True)
@@ -108,8 +109,8 @@ def link(setting: Linked) -> None:
         st.session_state[setting.key] = setting.parse(raw)
     except ValueError as err:
         used = setting.text(setting.default)
-        why = _plain(str(err))
-        run.problems.append(f"{_shown(setting.name, raw)}: {why}; used {_code(used)} instead")
+        why = plain(str(err))
+        run.problems.append(f"{_shown(setting.name, raw)}: {why}; used {code(used)} instead")
 
 
 def link_choice(
@@ -151,7 +152,7 @@ def link_options(
         chosen = list(dict.fromkeys(n.strip() for n in raw.split(",") if n.strip()))
         wrong = [n for n in chosen if n not in options]
         if wrong:
-            raise ValueError(f"{_cut(wrong[0])} is not one of the choices")
+            raise ValueError(f"{cut(wrong[0], SHOWN_CHARS)} is not one of the choices")
         if len(chosen) > most:
             raise ValueError(f"more than {most}")
         return chosen
@@ -247,22 +248,7 @@ def _notice(problems: list[str]) -> str:
 
 
 def _shown(name: str, raw: str) -> str:
-    return _code(f"{_cut(name)}={_cut(raw)}")
-
-
-def _cut(text: str, most: int = SHOWN_CHARS) -> str:
-    return text if len(text) <= most else f"{text[:most]}…"
-
-
-def _code(text: str) -> str:
-    """``text`` as inline code: markdown in a link's value is shown, not rendered."""
-    safe = "".join(c if c.isprintable() and c != "`" else "?" for c in text)
-    return f"`{safe}`"
-
-
-def _plain(text: str) -> str:
-    """``text`` (a reason, which may quote the link) with no markdown or math of its own."""
-    return "".join(f"\\{c}" if c in MARKUP else c for c in _cut(text, 200) if c.isprintable())
+    return code(f"{cut(name, SHOWN_CHARS)}={cut(raw, SHOWN_CHARS)}")
 
 
 def _same(raw: str, text: str) -> bool:

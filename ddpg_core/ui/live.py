@@ -42,6 +42,7 @@ import streamlit as st
 from streamlit.runtime import Runtime
 from streamlit.runtime.scriptrunner import get_script_run_ctx
 
+from ddpg_core import snapshot
 from ddpg_core.config import structural_changes
 from ddpg_core.evaluation import solve_threshold
 from ddpg_core.pool import SLICE_S
@@ -128,7 +129,7 @@ def _sync(key: str, build: Build, config: Any, settings: dict[str, Any]) -> tupl
     with what to tell the learner about a restart ("" if nothing)."""
     run = live_run(key)
     if run is None:
-        run = LiveRun(config, settings)
+        run = LiveRun(config, settings, owner=session_owner())
         run.rebuild(build)
         st.session_state[_state_key(key)] = run
         return run, ""
@@ -153,10 +154,15 @@ def _restart_notice(changed: list[str]) -> str:
     )
 
 
+def session_owner() -> str | None:
+    """This browser session's id: what the trainer pool counts a learner's runs by."""
+    ctx = get_script_run_ctx()
+    return ctx.session_id if ctx else None
+
+
 def _connected() -> Connected:
     """Whether this script's browser tab is still connected (always, outside a server)."""
-    ctx = get_script_run_ctx()
-    session_id = ctx.session_id if ctx else None
+    session_id = session_owner()
     if session_id is None:
         return lambda: True
     return lambda: not Runtime.exists() or Runtime.instance().is_active_session(session_id)
@@ -167,7 +173,8 @@ def _buttons(run: LiveRun, build: Build, step_size: int) -> tuple[Button, ...]:
     stuck = run.trainer is None or run.trainer.diverged or not run.alive
     return (
         Button("Train", "train", "play_arrow",
-               "Train continuously, redrawing the charts as it goes.",
+               "Train continuously, redrawing the charts as it goes (up to "
+               f"{snapshot.MAX_STEPS:,} env steps, the most one agent trains on this server).",
                run.start, (_connected(),), disabled=stuck or run.running, kind="primary"),
         Button("Pause", "pause", "pause", "Stop after the current chunk; nothing is lost.",
                run.pause, disabled=not run.running),
@@ -290,6 +297,11 @@ def _status(trainer: Trainer | None) -> None:
     cols[2].metric("Last episode return", last_ep, help="Undiscounted, with exploration noise")
     cols[3].metric("Eval return", last_eval, help="Mean over greedy episodes (no noise)")
     _solved(trainer)
+    if trainer.steps >= snapshot.MAX_STEPS:
+        st.caption(
+            f"Training stopped at {snapshot.MAX_STEPS:,} env steps, the most one agent trains "
+            "on this server. Reset to start a new agent."
+        )
     warmup = trainer.config.learning_starts
     if trainer.steps < warmup:
         kept = "to fill the replay buffer" if trainer.config.replay else "(there is no replay)"

@@ -1,10 +1,10 @@
-"""One live run: a trainer in a worker process (``ddpg_core.pool``) and its replica here.
+"""One live run: a job in a worker process (``ddpg_core.pool``) and its replica here.
 
 ::
 
-    run = LiveRun(config)
-    run.rebuild(build)                  # build(config) in a worker, and a replica here
-    run.start(connected)                # Train: the worker trains it, chunk after chunk
+    run = LiveRun(config, owner=session_id)
+    run.rebuild(build)                  # the replica, build(config), here; no worker yet
+    run.start(connected)                # Train: the job is built in a worker, and trains
     with run.turn() as trainer:         # the page's turn: the replica, brought up to date
         draw(trainer)
     run.set_config(config)              # live knobs: the next chunk trains with them
@@ -12,10 +12,13 @@
 
 ``build`` must pickle (``functools.partial(Trainer, ...)``): the worker calls it. The page
 draws from the replica (``ddpg_core.snapshot``), so drawing never waits for training and
-training never waits for a drawing. The worker passes over a run whose page has not
+training never waits for a drawing. Until the first Train or Step the replica is all
+there is (a fresh replica is what the worker would build, step 0); so a learner who only
+reads a page holds no worker's memory. The worker passes over a run whose page has not
 synced for ``pool.ORPHAN_S`` seconds, and ``position`` says how many runs are ahead of
 this one for its worker's core (0: training now; None: not training). When anything
-fails, ``error`` says why and the run pauses. Nothing here imports Streamlit.
+fails (the class server is full, the worker ended or stopped answering), ``error`` says
+why and the run pauses. Nothing here imports Streamlit.
 """
 
 from __future__ import annotations
@@ -25,16 +28,19 @@ import logging
 import threading
 import time
 import weakref
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Hashable, Iterator
+from functools import partial
 from typing import Any, NamedTuple
 
 from ddpg_core import snapshot
+from ddpg_core.checkpoint import checkpoint_bytes
 from ddpg_core.pool import Build, RemoteRun, SnapshotFn, WorkerGoneError, default_pool
 from ddpg_core.trainer import Trainer
 
 _LOG = logging.getLogger(__name__)
 SYNC_S = 0.1  # drawings closer together than this share one sync with the worker
 PRESENT_S = 20.0  # a run whose page synced this recently counts as a learner present
+STEP_WAIT_S = 300.0  # a Step that has not finished in this long (a busy class) pauses
 _RUNS: weakref.WeakSet[LiveRun] = weakref.WeakSet()  # every live run of this server
 
 Connected = Callable[[], bool]
@@ -42,18 +48,30 @@ Connected = Callable[[], bool]
 
 class Mirror(NamedTuple):
     """How a page keeps its replica of a job: what it holds (``mark``), how a delta is
-    applied (``apply``), and the worker's side (``remote``, picklable)."""
+    applied (``apply``), the worker's side (``remote``, picklable), the job's recipe made
+    from the replica's (``job``), and how the replica takes live knobs before the job
+    exists (``reconfigure``; None: any change of config is a new run)."""
 
     mark: Callable[[Any], Any]
     apply: Callable[[Any, Any], None]
     remote: SnapshotFn
+    job: Callable[[Build], Build]
+    reconfigure: Callable[[Any, Any], None] | None = None
 
 
-TRAINER = Mirror(snapshot.mark, snapshot.apply, snapshot.snapshot)
+TRAINER = Mirror(snapshot.mark, snapshot.apply, snapshot.job_snapshot, snapshot.job,
+                 Trainer.configure)  # fmt: skip
 
 
 def _always() -> bool:
     return True
+
+
+def _why(err: Exception) -> str:
+    """What went wrong, in words, even for an exception without a message."""
+    if isinstance(err, TimeoutError):
+        return "the trainer did not answer in time; press Reset if it does not recover"
+    return str(err) or type(err).__name__
 
 
 def pages_present() -> int:
@@ -64,23 +82,27 @@ def pages_present() -> int:
 
 
 class LiveRun:
-    """One page's trainer in one browser session, trained in a worker process.
+    """One page's trainer (or other job) in one browser session, trained in a worker.
 
     ``config`` and ``settings`` are what the trainer was built from; ``running``,
-    ``error``, ``position``, ``sharing`` and ``trainer`` (the replica) are as of the last sync.
+    ``error``, ``position``, ``sharing`` and ``trainer`` (the replica) are as of the last
+    sync. ``owner`` (the browser session) counts against the pool's caps.
     """
 
     def __init__(
-        self, config: Any, settings: dict[str, Any] | None = None, mirror: Mirror = TRAINER
-    ) -> None:
-        self.config, self.mirror = config, mirror
+        self, config: Any, settings: dict[str, Any] | None = None, mirror: Mirror = TRAINER,
+        owner: Hashable = None,
+    ) -> None:  # fmt: skip
+        self.config, self.mirror, self.owner = config, mirror, owner
         self.settings: dict[str, Any] = dict(settings or {})
         self.running = False
         self.error = ""  # why the last build, chunk or drawing failed
         self.position: int | None = None
         self.sharing = 0  # runs taking turns on this run's worker (itself included)
         self._trainer: Trainer | None = None
+        self._build: Build | None = None  # the job's recipe, for its first Train or Step
         self._remote: RemoteRun | None = None
+        self._gone = False  # its worker ended: Reset builds a new run
         self._connected: Connected = _always
         self._synced_at = 0.0
         self._lock = threading.RLock()  # the replica: one drawing or sync at a time
@@ -92,8 +114,13 @@ class LiveRun:
 
     @property
     def alive(self) -> bool:
-        """Whether the run has a trainer in a worker (False after a failed build or a
-        worker that ended: Reset builds a new one)."""
+        """Whether the run can train (False after a failed build or a worker that ended:
+        Reset builds a new one)."""
+        return self._trainer is not None and not self._gone
+
+    @property
+    def in_worker(self) -> bool:
+        """Whether a worker holds the run's job (after its first Train or Step)."""
         return self._remote is not None
 
     # ------------------------------------------------------------ the page's side
@@ -124,8 +151,9 @@ class LiveRun:
     def start(self, connected: Connected = _always) -> None:
         """Train: the worker trains this run while its page keeps syncing."""
         self._connected, self.error = connected, ""
-        self.running = self.alive
-        self._call("Could not start training", "start")  # a failure pauses again
+        if self._opened("Could not start training"):
+            self.running = True
+            self._call("Could not start training", "start")  # a failure pauses again
 
     def drawn(self, connected: Connected = _always) -> None:
         """The page is drawing: whether its tab is connected goes with the next sync."""
@@ -138,14 +166,31 @@ class LiveRun:
         self.sync()
 
     def step(self, steps: int) -> None:
-        """Train exactly ``steps`` env steps, and wait for them."""
+        """Train exactly ``steps`` env steps (in the worker's fair turns), and wait for them."""
         self.error = ""
-        self._call("Training stopped", "step", steps)
+        if not self._opened("Could not train"):
+            return
+        self._call("Could not train", "apply", snapshot.set_steps, steps)
+        stopped = (
+            self.guard("Could not train", self._remote.start_and_wait) if self._remote else None
+        )
+        if stopped is None:
+            return
+        try:
+            self.guard("Training stopped", lambda: stopped.result(STEP_WAIT_S))
+        except TimeoutError:  # a class so busy that the steps took their turns for minutes
+            self.pause()
+            self.error = (
+                f"The class's trainers are busy: your {steps:,} steps did not finish within "
+                f"{STEP_WAIT_S / 60:.0f} minutes, so the agent paused where it was. Press Step "
+                "again."
+            )
+            return
         self.sync()
 
     def rebuild(self, build: Build) -> None:
-        """A fresh trainer from ``build(self.config)``, paused; the old one is dropped."""
-        self._replace(build, lambda: build(self.config), "Could not start training")
+        """A fresh replica from ``build(self.config)``, paused; the old run is dropped."""
+        self._replace(build, lambda: build(self.config), "Could not build the agent")
 
     def reset(self, build: Build) -> None:
         """Pause and start again from a fresh trainer."""
@@ -157,31 +202,49 @@ class LiveRun:
         self._replace(build, lambda: trainer, "Could not load the agent")
 
     def set_config(self, config: Any) -> None:
-        """Hand live knobs to the trainer: the next chunk trains with them."""
+        """Hand live knobs to the trainer: the next chunk trains with them (before the
+        first Train, the replica takes them; the worker's job is built with them)."""
+        if config == self.config:
+            return
         self.config = config
-        if self._trainer is not None and self._trainer.config != config:
-            self._call("Could not apply that setting", "config", config)
-            self.sync()
+        if self._remote is None:
+            if self._trainer is not None:
+                self.mirror.reconfigure(self._trainer, config)
+            return
+        self._call("Could not apply that setting", "apply", snapshot.configure, config)
+        self.sync()
 
     def apply(self, what: str, fn: Callable[..., Any], *args: Any) -> Any:
         """``fn(trainer, *args)`` in the worker (``fn`` pickles: a module-level function);
         then a sync. On failure, ``what`` and why in ``error``, and None."""
-        value = self._call(what, "apply", fn, *args)
+        if not self._opened(what):
+            return None
+        value = self._call(what, "apply", snapshot.on_trainer, fn, *args)
         self.sync()
         return value
 
     def checkpoint_bytes(self) -> bytes:
-        """The trainer's checkpoint file (weights and optimiser state), from its worker."""
-        return self._remote.call("checkpoint") if self._remote else b""
+        """The trainer's checkpoint file: from its worker (optimiser state included), or,
+        once that worker has gone or before there was one, from the page's replica (its
+        networks as last drawn, with a fresh optimiser)."""
+        if self._remote is not None:
+            with contextlib.suppress(WorkerGoneError):
+                return self._remote.call("apply", snapshot.checkpoint_file)
+        return checkpoint_bytes(self._trainer) if self._trainer is not None else b""
 
     def guard(self, what: str, action: Callable[[], Any]) -> Any:
-        """``action()``; on any exception keep its message in ``error``, pause, return None."""
+        """``action()``; on any exception but TimeoutError (raised) keep its message in
+        ``error``, pause, return None."""
         try:
             return action()
+        except WorkerGoneError as gone:  # the replica stays on the page; Reset builds anew
+            self._lost(gone)
+        except TimeoutError:
+            raise
         except Exception as err:  # the page boundary: a learner sees a message, not a traceback
             _LOG.exception("%s", what)
-            self.error, self.running = f"{what}: {err}", False
-            return None
+            self.error, self.running = f"{what}: {_why(err)}", False
+        return None
 
     # ------------------------------------------------------------------ helpers
     def _call(self, what: str, op: str, *args: Any) -> Any:
@@ -190,27 +253,35 @@ class LiveRun:
             return None
         try:
             return self._remote.call(op, *args)
-        except WorkerGoneError as gone:  # the replica stays on the page; Reset builds anew
-            self._remote, self.running, self.error = None, False, f"Training stopped: {gone}"
+        except WorkerGoneError as gone:
+            self._lost(gone)
         except Exception as err:  # the page boundary: a learner sees a message, not a traceback
-            _LOG.warning("%s: %s", what, err)
-            self.error, self.running = f"{what}: {err}", False
+            _LOG.warning("%s: %r", what, err)
+            self.error, self.running = f"{what}: {_why(err)}", False
         return None
+
+    def _lost(self, gone: WorkerGoneError) -> None:
+        self._remote, self._gone = None, True
+        self.running, self.error = False, f"Training stopped: {gone}"
+
+    def _opened(self, what: str) -> bool:
+        """Open the run's job in a worker, if not yet; False (and ``error``) if it cannot be."""
+        with self._lock:
+            if self._remote is None and self.alive and self._build is not None:
+                build, remote = self.mirror.job(self._build), self.mirror.remote
+                opened = partial(default_pool().open, build, self.config, remote, self.owner)
+                self._remote = self.guard(what, opened)
+                if self._remote is not None:
+                    weakref.finalize(self, self._remote.close)
+                    self._synced_at = time.monotonic()
+            return self._remote is not None
 
     def _replace(self, build: Build, replica: Callable[[], Trainer], what: str) -> None:
         with self._lock:
             self._close()
-            self.running, self.error, self.position = False, "", None
+            self.running, self.error, self.position, self._gone = False, "", None, False
+            self._build = build
             self._trainer = self.guard(what, replica)
-            if self._trainer is None:
-                return
-            remote = self.mirror.remote
-            self._remote = self.guard(what, lambda: default_pool().open(build, self.config, remote))
-            if self._remote is None:
-                self._trainer = None
-                return
-            weakref.finalize(self, self._remote.close)
-            self._synced_at = time.monotonic()
 
     def _close(self) -> None:
         if self._remote is not None:

@@ -1,0 +1,108 @@
+"""What one learner may ask of a class server: a cost model for a trainer's work.
+
+A worker process answers its pipe only between two env steps of the job it trains, so
+one env step of any job a learner can start must stay short: every other learner whose
+run shares that worker waits for it (their pages' syncs, their turns), and the pool's
+watchdog kills a worker that does not answer for ``pool.WATCHDOG_S``. A job's deadline is
+checked after each env step and each agent's evaluation, so those two are the units to
+bound. Their cost, in seconds of one core of this repository's 2-core machine, is
+modelled as
+
+    env step    = Σ_agents  U · (γ + B · (α · MACs + β · units))
+    evaluation  = T · E · (γ_env + α · MACs)          (one agent: E greedy episodes)
+
+with U updates per step, B transitions per minibatch, MACs the multiply-adds of one
+forward pass of actor and critic (Σ over layers of inputs × outputs: the width² term),
+units the hidden units of both (activations are written and read again at each layer),
+T the episode length and E the evaluation episodes. α, β, γ were measured by
+``bench/hostile.py --cost`` (BENCHMARKS.md, "Safe to host"), which prints the model
+against measured times; the model overestimates most settings, and underestimates the
+widest networks (4,096 units), which ``MAX_UNITS`` keeps off the page.
+
+The page's limits are a learner's, not the command line's: ``check_comparison`` bounds
+what one Compare (its variants, a custom variant, a link) may ask, with a message naming
+the limit; ``python -m ddpg_core compare`` keeps the configs' own wider ranges.
+"""
+
+from __future__ import annotations
+
+import functools
+import itertools
+from collections.abc import Sequence
+
+import gymnasium as gym
+
+from ddpg_core.agents.ddpg import DDPGConfig
+from ddpg_core.config import ConfigError
+from ddpg_core.envs import make_env
+
+ALPHA = 0.15e-9  # s per multiply-add of a forward pass with its backward (fused Adam)
+BETA = 10e-9  # s per hidden unit and minibatch row (the activations' traffic)
+GAMMA = 0.4e-3  # s per agent and update: the framework's fixed cost, and the env step
+GAMMA_ENV = 50e-6  # s per environment step of an evaluation episode
+STEP_S = 0.25  # one env step of a learner's job, at most (a turn is 2 s; the watchdog 5 s)
+EVAL_S = 1.0  # one agent's evaluation, at most
+MAX_UNITS = 1024  # hidden units per layer of a learner's network, at most
+
+
+class LimitError(ConfigError):
+    """A learner's job would ask more of the class server than one learner may."""
+
+
+def forward_macs(config: DDPGConfig, obs_dim: int, act_dim: int) -> int:
+    """Multiply-adds of one forward pass of the actor and the critic."""
+    actor = [obs_dim, *config.hidden_sizes, act_dim]
+    critic = [obs_dim + act_dim, *config.hidden_sizes, 1]
+    return sum(a * b for layers in (actor, critic) for a, b in itertools.pairwise(layers))
+
+
+def step_seconds(configs: Sequence[DDPGConfig], env_id: str) -> float:
+    """The model's seconds of one env step of every agent of ``configs`` (one each)."""
+    obs, act = _dims(env_id)
+    return sum(c.updates_per_step * _update_seconds(c, obs, act) for c in configs)
+
+
+def _update_seconds(config: DDPGConfig, obs_dim: int, act_dim: int) -> float:
+    per_row = ALPHA * forward_macs(config, obs_dim, act_dim) + BETA * 2 * sum(config.hidden_sizes)
+    return GAMMA + config.batch_size * per_row
+
+
+def eval_seconds(config: DDPGConfig, env_id: str, episodes: int) -> float:
+    """The model's seconds of one agent's evaluation (``episodes`` greedy episodes)."""
+    obs, act = _dims(env_id)
+    steps = gym.spec(env_id).max_episode_steps or 1_000
+    return steps * episodes * (GAMMA_ENV + ALPHA * forward_macs(config, obs, act))
+
+
+def check_comparison(configs: Sequence[DDPGConfig], env_id: str, episodes: int, what: str) -> None:
+    """Raise LimitError, naming the limit and what to change, unless every agent of
+    ``configs`` (one per agent: variants × seeds) fits a learner's share of a trainer."""
+    wide = max(max(c.hidden_sizes) for c in configs)
+    if wide > MAX_UNITS:
+        raise LimitError(
+            f"{what} has layers of {wide:,} units; on the class server a network has at most "
+            f"{MAX_UNITS:,} units per layer"
+        )
+    step = step_seconds(configs, env_id)
+    if step > STEP_S:
+        raise LimitError(
+            f"{what} would take about {step:.2g} s of a trainer per env step (all "
+            f"{len(configs)} agents), and the class server allows a learner {STEP_S:g} s, so "
+            "that everyone's turn stays responsive: use fewer seeds or variants, smaller "
+            "minibatches, fewer updates per step or smaller networks"
+        )
+    slowest = max(eval_seconds(c, env_id, episodes) for c in configs)
+    if slowest > EVAL_S:
+        raise LimitError(
+            f"one evaluation in {what} would take about {slowest:.2g} s, and the class server "
+            f"allows {EVAL_S:g} s: use smaller networks"
+        )
+
+
+@functools.cache
+def _dims(env_id: str) -> tuple[int, int]:
+    env = make_env(env_id)
+    try:
+        return env.observation_space.shape[0], env.action_space.shape[0]
+    finally:
+        env.close()
