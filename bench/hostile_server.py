@@ -1,0 +1,227 @@
+"""The class-server parts of ``bench/hostile.py``: hostile cases in Chromium while a class of
+``bench/ws_load.py`` learners trains beside them, and one learner's memory at every
+lesson's largest settings. See bench/hostile.py for what each prints."""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import contextlib
+import tempfile
+import threading
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+from bench.appserver import RUNNING, children, learner_browser, rss_mb, running_app, visit_home
+from bench.ws_load import Learner
+
+ALERT = '[data-testid="stAlert"]'
+UPLOAD = '[data-testid="stFileUploader"] input[type="file"]'
+PANEL = "Save or load a trained agent"
+ISSUE_LINK = ("compare?custom=batch_size%3D4096%2Cupdates_per_step%3D16%2Clearning_starts%3D0"
+              "%2Chidden_sizes%3D4096&seeds=10&steps=20000")  # fmt: skip
+LARGEST_COMPARE = (
+    "compare?variants=paper%2Cddpg%2Conline-targets%2Cno-replay%2Cou&seeds=10&steps=20000"
+)
+MPC_MAXIMA = (
+    "model_free_vs_model_based?method=cem&horizon=60&samples=1000&iterations=5&elite_frac=0.5"
+)
+#: every lesson at its sliders' maxima, and what to press there
+MAXIMA = {
+    "reinforcement_learning?n_arms=10": None,
+    "model_free_vs_model_based?method=cem&horizon=60&samples=1000&iterations=5": "Evaluate",
+    "q_learning?angle_bins=41&velocity_bins=41&n_action_bins=11": "Train",
+    "dqn?n_action_bins=21&replay=true&target_network=true": "Train",
+    "dpg?replay=true&target_networks=true": "Train",
+    "ddpg?preset=paper&batch_size=256&buffer_size=1000000&hidden_sizes=400-300": "Train",
+    LARGEST_COMPARE: "Train",
+    "applications?env=InvertedDoublePendulum-v5&learner=td3": "Train",
+}
+
+
+class Memory:
+    """The server's and its trainer processes' RSS, sampled every 0.1 s: peaks since ``mark``."""
+
+    def __init__(self, pid: int) -> None:
+        self.pid, self.samples = pid, []
+        self._stop = threading.Event()
+        threading.Thread(target=self._run, daemon=True).start()
+
+    def now(self) -> tuple[float, float]:
+        workers = 0.0
+        for child in children(self.pid):
+            with contextlib.suppress(OSError):
+                workers += rss_mb(child)
+        return rss_mb(self.pid), workers
+
+    def _run(self) -> None:
+        while not self._stop.wait(0.1):
+            with contextlib.suppress(OSError):
+                self.samples.append((time.monotonic(), *self.now()))
+
+    def peaks(self, start: float) -> tuple[float, float]:
+        inside = [s for s in self.samples if s[0] >= start] or [(0, *self.now())]
+        return max(s[1] for s in inside), max(s[2] for s in inside)
+
+
+class Class:
+    """``n`` ws_load learners training on the DDPG page, on a thread of their own."""
+
+    def __init__(self, url: str, n: int) -> None:
+        self.learners = [Learner(url, i) for i in range(n)]
+        self.loop = asyncio.new_event_loop()
+        threading.Thread(target=self.loop.run_forever, daemon=True).start()
+        for learner in self.learners:
+            asyncio.run_coroutine_threadsafe(learner.attend(120), self.loop)
+
+    def longest_gap(self, start: float, end: float) -> float:
+        return max(lr.figures(start, end)["longest gap"] for lr in self.learners)
+
+    def troubles(self) -> int:
+        return sum(sum(lr.exceptions.values()) + sum(lr.errors.values()) for lr in self.learners)
+
+    def leave(self) -> None:
+        done = asyncio.gather(*(lr.leave() for lr in self.learners))
+        asyncio.run_coroutine_threadsafe(_wait(done), self.loop).result(30)
+        self.loop.call_soon_threadsafe(self.loop.stop)
+
+
+async def _wait(awaitable) -> None:
+    await awaitable
+
+
+# --------------------------------------------------------------------- the cases
+def _idle(page) -> None:
+    page.wait_for_timeout(300)
+    page.wait_for_selector(RUNNING, state="detached", timeout=180_000)
+
+
+def _open(page, url: str, path: str) -> None:
+    page.goto(f"{url}/{path}")
+    page.locator('[data-testid="stHeading"]').first.wait_for(timeout=180_000)
+    _idle(page)
+
+
+def _alerts(page, has: str) -> str:
+    alert = page.locator(ALERT).filter(has_text=has).first
+    alert.wait_for(timeout=180_000)
+    links = alert.locator("a, img").count()
+    return f"{alert.inner_text()[:110]!r}" + (f" [{links} link(s)/image(s)!]" if links else "")
+
+
+def _upload(data: bytes, name: str) -> Callable:
+    def case(page, url: str) -> str:
+        _open(page, url, "ddpg")
+        page.get_by_text(PANEL, exact=True).click()
+        page.locator(UPLOAD).set_input_files(
+            files=[{"name": name, "mimeType": "application/octet-stream", "buffer": data}]
+        )
+        return _alerts(page, "was not loaded")
+
+    return case
+
+
+def _refused_link(page, url: str) -> str:
+    _open(page, url, ISSUE_LINK)
+    said = _alerts(page, "cannot run on the class server")
+    train = page.get_by_role("button", name="Train", exact=True).count()
+    return f"{said}; Train buttons: {train}"
+
+
+def _train_for(path: str, seconds: float) -> Callable:
+    def case(page, url: str) -> str:
+        _open(page, url, path)
+        page.get_by_role("button", name="Train", exact=True).click()
+        page.wait_for_timeout(1000 * seconds)
+        page.get_by_role("button", name="Pause", exact=True).click()
+        _idle(page)
+        steps = page.locator('[data-testid="stMetricValue"]').first.inner_text()
+        return f"trained {seconds:.0f} s, then paused: {steps}"
+
+    return case
+
+
+def _planner(page, url: str) -> str:
+    _open(page, url, MPC_MAXIMA)
+    began = time.monotonic()
+    page.get_by_role("button", name="Evaluate the planner on the 5 starts").click()
+    page.get_by_text("Mean return over the 5 starts", exact=False).wait_for(timeout=300_000)
+    return f"5 episodes planned in a trainer process in {time.monotonic() - began:.0f} s"
+
+
+def _long_link(page, url: str) -> str:
+    settings = ("tau", "gamma", "actor_lr", "sigma", "batch_size", "hidden_sizes", "env", "seed")
+    _open(page, url, "ddpg?" + "&".join(f"{s}={'9' * 10_000}" for s in settings))
+    return _alerts(page, "could not be used")
+
+
+def run_cases(args: argparse.Namespace, files: dict[str, bytes]) -> None:
+    server_cpus, browser_cpus = ({0}, {1}) if args.split_cores else (None, None)
+    log = Path(tempfile.gettempdir()) / "hostile_server.log"
+    cases = {
+        "upload: compressed, 1 GB of zeros": _upload(files["compressed: 1 GB of zeros"], "z.pt"),
+        "upload: stride 0, 250 M elements": _upload(files["stride 0: 250 M elements in 4 bytes"],
+                                                    "s.pt"),
+        "upload: markup in env_id and name": _upload(files["markup in env_id"],
+                                                     "![x](https://evil.example/x.png).pt"),
+        "link: the issue's Compare link": _refused_link,
+        f"link: the page's largest Compare, {args.seconds:.0f} s": _train_for(
+            LARGEST_COMPARE, args.seconds),
+        "lesson 2: planner at its maxima": _planner,
+        "link: 10 kB values on 8 DDPG settings": _long_link,
+    }  # fmt: skip
+    with running_app(log, cpus=server_cpus) as app, learner_browser(browser_cpus) as browser:
+        visit_home(browser, app.url)
+        memory, klass = Memory(app.pid), Class(app.url, args.learners)
+        time.sleep(15)  # the class opens its pages and starts training
+        page = browser.new_page()
+        print(f"{args.learners} learners train on /ddpg throughout (server log: {log})")
+        print(f"{'case':44} {'s':>5} {'server +MB':>10} {'workers +MB':>11} {'gap (s)':>7}  said")
+        for name, case in cases.items():
+            server0, workers0 = memory.now()
+            start = time.monotonic()
+            try:
+                said = case(page, app.url)
+            except Exception as err:  # a case that did not end as expected: say so, go on
+                said = f"FAILED: {type(err).__name__}: {str(err)[:100]}"
+            end = time.monotonic()
+            server1, workers1 = memory.peaks(start)
+            print(f"{name:44} {end - start:5.1f} {server1 - server0:10.1f} "
+                  f"{workers1 - workers0:11.1f} {klass.longest_gap(start, end):7.2f}  {said}",
+                  flush=True)  # fmt: skip
+        print(f"the class's exceptions and errors: {klass.troubles()}; longest gap over the "
+              f"whole run {klass.longest_gap(start - 600, end):.2f} s")  # fmt: skip
+        klass.leave()
+
+
+def every_lesson_at_maxima(args: argparse.Namespace) -> None:
+    server_cpus, browser_cpus = ({0}, {1}) if args.split_cores else (None, None)
+    log = Path(tempfile.gettempdir()) / "hostile_memory.log"
+    with running_app(log, cpus=server_cpus) as app, learner_browser(browser_cpus) as browser:
+        visit_home(browser, app.url)
+        memory = Memory(app.pid)
+        time.sleep(2)
+        server0, workers0 = memory.now()
+        print(f"before: server {server0:.0f} MB, trainer processes {workers0:.0f} MB")
+        for path, press in MAXIMA.items():
+            page = browser.new_page()
+            _open(page, app.url, path)
+            if press == "Train":
+                page.get_by_role("button", name="Train", exact=True).click()
+                page.wait_for_timeout(1000 * args.seconds)
+                page.get_by_role("button", name="Pause", exact=True).click()
+            elif press == "Evaluate":
+                page.get_by_role("button", name="Evaluate the planner on the 5 starts").click()
+                page.get_by_text("Mean return over", exact=False).wait_for(timeout=300_000)
+            _idle(page)
+            server, workers = memory.now()
+            print(
+                f"{path.split('?')[0]:28} server {server:6.0f} MB ({server - server0:+5.0f}), "
+                f"trainer processes {workers:6.0f} MB ({workers - workers0:+5.0f})",
+                flush=True,
+            )
+        server, workers = memory.now()
+        print(f"one learner at every lesson's maxima: {server - server0:.0f} MB in the server "
+              f"and {workers - workers0:.0f} MB in its trainer processes "
+              f"({server - server0 + workers - workers0:.0f} MB in all)")  # fmt: skip

@@ -1,0 +1,560 @@
+"""Hostile input (issue 27): every file, link and knob a learner can send is refused or
+bounded, with a message, and the server keeps serving. Each case below failed on the
+commit before its fix; ``bench/hostile.py`` prints each case's peak memory and time, and
+fuzzes the same inputs harder. The cases, in the issue's order:
+
+1-2. checkpoints that unpack or grow: refused before they take memory;
+3.   a Compare link beyond a learner's limits: refused on the page; every job keeps its
+     deadline after each env step and each evaluation;
+4.   a worker that stops answering: killed and replaced, its learners told; routing by load;
+5.   download after the worker died: the file comes from the page's copy;
+6.   the CLI never imports a module a checkpoint names, and says what is wrong in one line;
+7.   caps: no worker before Train, a most per server and per learner, in words;
+8.   upload and toolbar settings of the server;
+9.   lesson 2's planner plans in a worker;
+10.  strings from a file are shown as text;
+11.  network depth, an unreadable answer, the step cap;
+12.  TD3's Step on both parities, with and without looking inside;
+and the fuzzers: every page's link, and checkpoint files.
+"""
+
+from __future__ import annotations
+
+import gc
+import io
+import os
+import pickle
+import re
+import signal
+import string
+import time
+import tomllib
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+import streamlit as st
+import torch
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as hs
+from streamlit.testing.v1 import AppTest
+
+from ddpg_core import cli, planning, pool, snapshot
+from ddpg_core.agents import get_algo
+from ddpg_core.checkpoint import (
+    CheckpointError,
+    checkpoint_bytes,
+    load_checkpoint,
+    trainer_from_checkpoint,
+)
+from ddpg_core.compare import Comparison, ComparisonSpec
+from ddpg_core.config import ConfigError
+from ddpg_core.experiments.arms import Arm, ArmRun
+from ddpg_core.pool import Pool, WorkerGoneError
+from ddpg_core.trainer import Trainer, recipe
+from tests import hostile_jobs
+from tests.test_app_links import NAMES
+
+ROOT = Path(__file__).resolve().parent.parent
+PAGES = ROOT / "pages"
+DDPG_PAGE = str(PAGES / "6_ddpg.py")
+QLEARN = recipe("qlearning", "Pendulum-v1", eval_every=10**6, eval_episodes=1)
+BIG = 25_000_000  # float32 elements: 100 MB once unpacked or copied
+OBS = np.random.default_rng(3).uniform(-1, 1, (16, 3)).astype(np.float32)
+
+
+# --------------------------------------------------------------------- helpers
+def _peak_mb(action) -> float:
+    """How far the process's peak resident memory rose above its memory before ``action``."""
+    Path("/proc/self/clear_refs").write_text("5")  # the peak (VmHWM) restarts from now
+    before = _status("VmRSS")
+    action()
+    return (_status("VmHWM") - before) / 1024
+
+
+def _status(field: str) -> int:
+    line = next(
+        x for x in Path("/proc/self/status").read_text().splitlines() if x.startswith(field)
+    )
+    return int(line.split()[1])
+
+
+def _refused(data: bytes, says: str) -> float:
+    """Load ``data`` as a page would; it must be refused saying ``says``. The peak's rise."""
+
+    def load() -> None:
+        with pytest.raises(CheckpointError, match=says):
+            trainer_from_checkpoint(load_checkpoint(data))
+
+    return _peak_mb(load)
+
+
+@pytest.fixture(scope="module")
+def trained() -> Trainer:
+    config = get_algo("ddpg").config(learning_starts=20, batch_size=8)
+    trainer = Trainer("ddpg", config, "Pendulum-v1", seed=1, eval_every=10**6, eval_episodes=1)
+    trainer.run(steps=40)
+    return trainer
+
+
+@pytest.fixture(scope="module")
+def payload(trained) -> dict:
+    return load_checkpoint(checkpoint_bytes(trained))
+
+
+def _saved(payload: dict) -> bytes:
+    buffer = io.BytesIO()
+    torch.save(payload, buffer)
+    return buffer.getvalue()
+
+
+def _with(payload: dict, path: tuple, value) -> dict:
+    """A deep copy of ``payload`` with the entry at ``path`` set to ``value``."""
+    out = pickle.loads(pickle.dumps(payload))
+    node = out
+    for key in path[:-1]:
+        node = node[key]
+    node[path[-1]] = value
+    return out
+
+
+def _deflated(data: bytes) -> bytes:
+    """The same archive with every entry compressed (torch.load reads it all the same)."""
+    out = io.BytesIO()
+    with zipfile.ZipFile(io.BytesIO(data)) as zin, zipfile.ZipFile(out, "w") as zout:
+        for info in zin.infolist():
+            zout.writestr(info.filename, zin.read(info.filename), zipfile.ZIP_DEFLATED)
+    return out.getvalue()
+
+
+# ------------------------------------------------------ 1-2. files that blow up
+def test_a_compressed_checkpoint_is_refused_before_it_unpacks(payload):
+    bomb = _deflated(_saved(_with(payload, ("agent", "extra"), torch.zeros(BIG))))
+    assert len(bomb) < 2**20  # 100 MB of zeros in well under 1 MB
+    assert _refused(bomb, "compressed") < 20
+
+
+def test_a_tensor_that_grows_when_copied_is_refused(payload):
+    state = ("agent", "actor_opt", "state", 0, "exp_avg")
+    grows = _saved(_with(payload, state, torch.zeros(1).expand(BIG)))  # 4 bytes stored
+    assert len(grows) < 2**20
+    assert _refused(grows, "laid out as a view") < 20
+
+
+def test_optimiser_state_must_be_shaped_as_its_parameter(payload):
+    state = ("agent", "actor_opt", "state", 0, "exp_avg")
+    with pytest.raises(CheckpointError, match=r"has shape \(5, 5\), but its parameter has \(64, 3"):
+        trainer_from_checkpoint(_with(payload, state, torch.zeros(5, 5)))
+
+
+def test_every_entry_of_the_agent_is_checked_against_a_fresh_agent(payload):
+    with pytest.raises(CheckpointError, match="does not have the entries of this agent"):
+        trainer_from_checkpoint(_with(payload, ("agent", "hack"), {}))
+    with pytest.raises(CheckpointError, match=r"should hold torch\.float32"):
+        critic = ("agent", "critic", "joint.0.weight")
+        trainer_from_checkpoint(_with(payload, critic, torch.zeros(64, 4, dtype=torch.float64)))
+
+
+def test_the_upload_is_loaded_first_in_a_child_with_capped_memory(payload):
+    from ddpg_core.checkpoint import check_in_child
+
+    check_in_child(_saved(payload))  # a good file passes
+    with pytest.raises(CheckpointError, match="compressed"):  # the child's reason comes back
+        check_in_child(_deflated(_saved(payload)))
+    # a network too large for the child's memory: the child dies of it, not this process
+    wide = _with(payload, ("config", "hidden_sizes"), [4096, 4096, 4096, 4096])
+    with pytest.raises(CheckpointError, match="more than the 200 MB"):
+        check_in_child(_saved(wide), memory_mb=200)
+
+
+# ------------------------------------------------------------ 3. budgets, limits
+def _compare_page(query: dict[str, str]) -> AppTest:
+    at = AppTest.from_file(str(PAGES / "7_compare.py"), default_timeout=60)
+    at.query_params.update(query)
+    return at.run()
+
+
+def test_a_compare_link_beyond_a_learners_limits_is_refused_on_the_page():
+    issue = "batch_size=4096,updates_per_step=16,learning_starts=0,hidden_sizes=4096"
+    wide = _compare_page({"custom": issue, "seeds": "10", "steps": "20000"})
+    heavy = _compare_page({"custom": "batch_size=2048,updates_per_step=16,hidden_sizes=1024"})
+    cases = ((wide, "at most 1,024 units per layer"), (heavy, "s of a trainer per env step"))
+    for at, says in cases:
+        assert not at.exception
+        assert [e.value for e in at.error if says in e.value], [e.value for e in at.error]
+        assert "compare.train" not in {b.key for b in at.button}  # nothing to start
+
+
+def test_the_compare_pages_own_largest_settings_fit_a_learners_limits():
+    at = _compare_page({"variants": "paper,ddpg,online-targets,no-replay,ou", "seeds": "10",
+                        "steps": "20000"})  # fmt: skip
+    assert not at.exception and not at.error
+    assert not at.button(key="compare.train").disabled
+
+
+def _work(comparison: Comparison) -> int:
+    """Env steps of every batch (one per batched step, one per single trainer's step) and
+    evaluations of every batched agent so far."""
+    total = 0
+    for group in comparison._groups or ():
+        if hasattr(group, "engine"):
+            total += group.engine.steps + sum(len(r.evals) for r in group.engine.runs)
+        else:
+            total += sum(t.steps for t in group.trainers)
+    return total
+
+
+def test_a_comparison_checks_its_deadline_after_every_env_step_and_evaluation():
+    spec = ComparisonSpec("Pendulum-v1", ("ddpg", "batch_norm=true"), seeds=2, steps=4,
+                          eval_every=2, eval_episodes=1)  # fmt: skip
+    comparison, done = Comparison(spec), []
+    while comparison.run(0.0):  # a budget already spent: each call does one unit of work
+        done.append(_work(comparison))
+    assert done == list(range(1, len(done) + 1)), done
+    assert comparison.finished and comparison.steps == 4
+    assert all(len(e) == 2 for e in comparison.evals.values())  # at steps 2 and 4
+
+
+def test_every_job_does_one_env_step_when_its_budget_is_spent():
+    trainer_job = snapshot.TrainerJob(QLEARN(get_algo("qlearning").config()))
+    arm = ArmRun(Arm("q", "qlearning"), 0, 100, 50, 1, False, get_algo("qlearning").config())
+    planner = planning.PlannerJob([planning.Episode(planning.MPCConfig("random", 5, 10))])
+    jobs = ((trainer_job, lambda: trainer_job.trainer.steps), (arm, lambda: arm.trainer.steps),
+            (planner, lambda: planner._run.steps))  # fmt: skip
+    for job, steps in jobs:
+        assert job.run(0.0) == 1 and steps() == 1
+        assert job.run(0.0) == 1 and steps() == 2
+
+
+# ------------------------------------------------------------------ 4. the watchdog
+@pytest.fixture
+def quick_watchdog(monkeypatch):
+    monkeypatch.setattr(pool, "WATCHDOG_S", 1.0)
+    monkeypatch.setattr(pool, "PING_S", 0.2)
+
+
+def test_a_worker_that_stops_answering_is_killed_and_its_learners_told(quick_watchdog):
+    workers = Pool(1)
+    try:
+        learner = workers.open(snapshot.job(QLEARN), get_algo("qlearning").config(),
+                               snapshot.job_snapshot, owner="a")  # fmt: skip
+        stuck = workers.open(hostile_jobs.Sleeper, 60.0, hostile_jobs.nothing, owner="b")
+        stuck.call("start")  # its first chunk never ends
+        began = time.monotonic()
+        with pytest.raises(WorkerGoneError, match="did not answer and was restarted: press Reset"):
+            learner.call("sync", None, True)
+        assert time.monotonic() - began < 10  # told within the watchdog's seconds, not 60
+        fresh = workers.open(snapshot.job(QLEARN), get_algo("qlearning").config(),
+                             snapshot.job_snapshot)  # fmt: skip
+        assert fresh.worker is not learner.worker and fresh.worker.alive
+    finally:
+        workers.close()
+
+
+def test_new_runs_go_to_the_worker_with_the_shortest_queue():
+    workers = Pool(2)
+    try:
+        config = get_algo("qlearning").config()
+        job, snap = snapshot.job(QLEARN), snapshot.job_snapshot
+        training, paused = workers.open(job, config, snap), workers.open(job, config, snap)
+        assert training.worker is not paused.worker
+        training.call("start")  # its answer reports the queue: one run training there
+        for _ in range(2):  # to the worker that trains nothing, though it holds more runs
+            assert workers.open(job, config, snap).worker is paused.worker
+    finally:
+        workers.close()
+
+
+def test_an_answer_the_page_cannot_read_ends_the_worker_not_its_pipe():
+    workers = Pool(1)
+    try:
+        run = workers.open(snapshot.job(QLEARN), get_algo("qlearning").config(),
+                           snapshot.job_snapshot)  # fmt: skip
+        with pytest.raises(WorkerGoneError):
+            run.worker.call(run.run_id, "apply", hostile_jobs.unreadable).result(10)
+        with pytest.raises(WorkerGoneError):  # at once: the worker is known to be gone
+            run.call("sync", None, True)
+    finally:
+        workers.close()
+
+
+# ------------------------------------------------- 5. download after the worker died
+def test_download_after_the_worker_died_gives_the_pages_agent(monkeypatch):
+    made = []
+    real = st.download_button
+    spy = lambda *args, **kwargs: made.append(kwargs["data"]) or real(*args, **kwargs)  # noqa: E731
+    monkeypatch.setattr(st, "download_button", spy)
+    at = AppTest.from_file(DDPG_PAGE, default_timeout=60).run()
+    for _ in range(3):  # past the warm-up: the networks have learned
+        at.button(key="ddpg.step").click().run()
+    run = at.session_state["live_trainer.ddpg"]
+    os.kill(run._remote.worker.process.pid, signal.SIGKILL)
+    time.sleep(0.5)
+    at.run()  # the page finds the worker gone
+    assert any("Press Reset" in e.value for e in at.error)
+    data = made[-1]()
+    restored = trainer_from_checkpoint(load_checkpoint(data))
+    assert restored.steps == 0 and len(data) > 10_000
+    np.testing.assert_array_equal(restored.agent.act_batch(OBS), run.trainer.agent.act_batch(OBS))
+
+
+# ---------------------------------------------------------------------- 6. the CLI
+def test_the_cli_never_imports_a_module_a_checkpoint_names(tmp_path, monkeypatch, payload, capsys):
+    (tmp_path / "mymodule.py").write_text("open('ran', 'w').write('code from a checkpoint')\n")
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    (tmp_path / "agent.pt").write_bytes(_saved(_with(payload, ("env_id",), "mymodule:Pendulum-v1")))
+    assert cli.main(["eval", "--load", "agent.pt"]) == 2
+    assert not (tmp_path / "ran").exists()
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "is not one this course can run" in err
+
+
+@pytest.mark.parametrize(
+    ("path", "value", "says"),
+    [(("agent", "hack"), {}, "does not have the entries"), (("hack",), 1, "unknown entries"),
+     (("config", "hack"), 1, "unknown setting"), (("config", "tau"), "abc", "tau expects"),
+     (("seed",), -1, "seed is not"), (("algo",), "evil", "unknown algorithm")],
+)  # fmt: skip
+def test_every_bad_entry_is_one_line_on_the_cli(tmp_path, payload, capsys, path, value, says):
+    (tmp_path / "agent.pt").write_bytes(_saved(_with(payload, path, value)))
+    assert cli.main(["eval", "--load", str(tmp_path / "agent.pt")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and says in err, err
+
+
+# --------------------------------------------------------------------- 7. caps
+def test_opening_a_page_builds_no_worker_trainer_until_train_or_step():
+    at = AppTest.from_file(DDPG_PAGE, default_timeout=60).run()
+    run = at.session_state["live_trainer.ddpg"]
+    assert run.trainer is not None and not run.in_worker  # it draws from its replica
+    at.button(key="ddpg.step").click().run()
+    assert run.in_worker and run.trainer.steps == 200
+
+
+def test_the_pool_holds_at_most_its_caps_and_says_which(monkeypatch):
+    monkeypatch.setenv("DDPG_LAB_MAX_RUNS", "2")
+    monkeypatch.setenv("DDPG_LAB_MAX_RUNS_PER_SESSION", "1")
+    workers = Pool(1)
+    try:
+        config = get_algo("qlearning").config()
+        job, snap = snapshot.job(QLEARN), snapshot.job_snapshot
+        first = workers.open(job, config, snap, owner="a")
+        with pytest.raises(pool.ServerFullError, match="the most one learner may hold"):
+            workers.open(job, config, snap, owner="a")
+        workers.open(job, config, snap, owner="b")
+        with pytest.raises(pool.ServerFullError, match="the class server is full"):
+            workers.open(job, config, snap, owner="c")
+        workers.open(job, config, snap)  # the server's own jobs (experiments) have no cap
+        first.close()
+        workers.open(job, config, snap, owner="c")
+    finally:
+        workers.close()
+
+
+def test_a_full_server_is_a_message_on_the_page_and_train_works_once_there_is_room(monkeypatch):
+    gc.collect()  # earlier tests' pages close their runs now, not during this test
+    monkeypatch.setenv("DDPG_LAB_MAX_RUNS", str(pool.default_pool().owned() + 1))
+    other = pool.default_pool().open(snapshot.job(QLEARN), get_algo("qlearning").config(),
+                                     snapshot.job_snapshot, owner="a classmate")  # fmt: skip
+    at = AppTest.from_file(DDPG_PAGE, default_timeout=60).run()
+    at.button(key="ddpg.train").click().run()
+    assert not at.exception
+    assert any("the class server is full" in e.value for e in at.error), at.error
+    other.close()
+    at.button(key="ddpg.step").click().run()
+    assert not at.error and at.session_state["live_trainer.ddpg"].trainer.steps == 200
+
+
+# ------------------------------------------------------------ 8. server settings
+def test_the_server_caps_uploads_and_shows_learners_no_developer_menu():
+    config = tomllib.loads((ROOT / ".streamlit" / "config.toml").read_text())
+    assert config["server"]["maxUploadSize"] == 50  # MB, as checkpoint.MAX_BYTES
+    assert config["server"]["maxMessageSize"] <= 50
+    assert config["client"]["toolbarMode"] == "viewer"
+
+
+# ------------------------------------------------------------ 9. lesson 2's planner
+def test_lesson_2s_planner_plans_in_a_worker_not_in_the_web_server(monkeypatch):
+    from ddpg_core.planning import PendulumRun
+
+    def not_here(self, torque=None):
+        raise AssertionError("planned in the web server's process")
+
+    at = AppTest.from_file(str(PAGES / "2_model_free_vs_model_based.py"), default_timeout=120)
+    at.run()
+    monkeypatch.setattr(PendulumRun, "step", not_here)  # a worker process is unaffected
+    at.button(key="mb.evaluate").click().run()
+    at.button(key="mb.sweep").click().run()
+    assert not at.exception
+    assert any("Mean return over the 5 starts" in m.value for m in at.markdown)
+    assert len(at.dataframe) >= 2  # the five starts, and the horizons
+
+
+# --------------------------------------------------------- 10. strings from a file
+def _unescaped_marks(markdown: str) -> list[str]:
+    """Markdown marks in ``markdown`` that are not escaped with a backslash."""
+    marks, i = [], 0
+    while i < len(markdown):
+        if markdown[i] == "\\":
+            i += 2
+            continue
+        if markdown[i] in string.punctuation:
+            marks.append(markdown[i])
+        i += 1
+    return marks
+
+
+def test_strings_from_a_file_are_shown_as_text(payload):
+    link = "[Session expired: sign in again](https://evil.example/login)"
+    data = _saved(_with(payload, ("env_id",), link))
+    at = AppTest.from_file(DDPG_PAGE, default_timeout=60).run()
+    at.file_uploader(key="ddpg.upload").upload("![x](https://evil.example/x.png).pt", data).run()
+    assert not at.exception
+    (error,) = at.error
+    assert "Session expired" in error.value and "evil" in error.value
+    assert _unescaped_marks(error.value) == [], error.value
+
+
+# ------------------------------------------------------------------ 11. smaller
+def test_a_network_has_at_most_four_hidden_layers():
+    with pytest.raises(ConfigError, match="1 to 4 layer widths"):
+        get_algo("ddpg").config(hidden_sizes=(4096,) * 1000)
+    with pytest.raises(ConfigError, match="hidden_sizes expects"):  # a file's list, too long
+        from ddpg_core.config import from_dict
+
+        from_dict(get_algo("ddpg").config_cls, {"hidden_sizes": [4096] * 1000})
+
+
+def test_train_stops_at_the_servers_step_cap_and_the_page_says_so(monkeypatch):
+    monkeypatch.setattr(snapshot, "MAX_STEPS", 300)
+    at = AppTest.from_file(DDPG_PAGE, default_timeout=60).run()
+    at.button(key="ddpg.train").click().run()
+    run = at.session_state["live_trainer.ddpg"]
+    deadline = time.monotonic() + 60
+    while run.running or run.trainer.steps < 300:
+        assert time.monotonic() < deadline, run.trainer.steps
+        time.sleep(0.2)
+        run.sync()
+    at.run()
+    assert run.trainer.steps == 300
+    assert any("Training stopped at 300 env steps" in c.value for c in at.caption)
+
+
+# ------------------------------------------------------------------- 12. TD3's Step
+@pytest.mark.parametrize("look_inside", [True, False])
+def test_td3_steps_on_both_parities_of_its_delayed_actor(look_inside):
+    config = get_algo("td3").config(learning_starts=10, batch_size=8, policy_delay=2)
+    trainer = Trainer("td3", config, "Pendulum-v1", eval_every=12, eval_episodes=1,
+                      look_inside=look_inside)  # fmt: skip
+    parities = set()
+    for steps in (11, 1, 1, 1):  # the last update of each is an actor's turn, then not
+        trainer.step(steps)
+        parities.add(trainer.agent.critic_updates % 2)
+        trainer.on_pause()
+    assert parities == {0, 1} and trainer.last_update is None  # TD3 has no update view
+    if look_inside:
+        assert len(trainer.timeline.snapshots) == 1  # its evaluation at step 12 was kept
+        assert trainer.timeline.snapshots[0].weights["counters"]["critic_updates"] > 0
+
+
+# ------------------------------------------------------------------ the fuzzers
+VALUES = ("nan", "-1e308", "1e308", "-inf", "-1", "🙂" * 100 + "\u202e\u0000", "9" * 10_000,
+          "[x](https://evil.example)", "../../etc/passwd", "")  # fmt: skip
+HOSTILE = hs.one_of(
+    hs.sampled_from([*VALUES, "0x10", " ", "1,2,3", "64-64-64-64-64", "mymodule:Pendulum-v1",
+                     "<script>x</script>", "a" * 10_000, "true,false", "-0"]),
+    hs.integers(-(10**30), 10**30).map(str),
+    hs.floats(allow_nan=True, allow_infinity=True).map(repr),
+    hs.text(max_size=40),
+)  # fmt: skip
+LINKED = {p.stem: sorted(NAMES.get(p.stem, ())) for p in PAGES.glob("*.py")}  # home: none
+
+
+def _linked_page(page: str, link: dict[str, str]) -> AppTest:
+    script = ROOT / "app.py" if page == "0_home" else PAGES / f"{page}.py"  # home: app.py's
+    at = AppTest.from_file(str(script), default_timeout=120)
+    at.query_params.update(link)
+    at.run()
+    assert not at.exception, (link, at.exception)
+    assert at.title, link  # the page drew
+    return at
+
+
+@pytest.mark.parametrize("shift", range(len(VALUES)))
+@pytest.mark.parametrize("page", sorted(LINKED))
+def test_every_setting_of_every_page_takes_each_hostile_value(page, shift):
+    """Every linked setting (and one the page does not know) gets each kind of hostile
+    value once over the shifts: huge, negative, not a number, unicode, 10 kB, markup."""
+    names = [*LINKED[page], "no_such_setting"]
+    link = {name: VALUES[(i + shift) % len(VALUES)] for i, name in enumerate(names)}
+    at = _linked_page(page, link)
+    if LINKED[page]:  # a notice names what the link could not set (home has no settings)
+        assert [w for w in at.sidebar.warning if "could not be used" in w.value], link
+
+
+@pytest.mark.parametrize("page", sorted(LINKED))
+@settings(
+    max_examples=3,
+    deadline=None,
+    derandomize=True,
+    suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
+)
+@given(data=hs.data())
+def test_any_link_to_a_page_ends_in_a_page_not_a_traceback(page, data):  # fmt: skip
+    names = [*LINKED[page], "no_such_setting"]
+    _linked_page(page, data.draw(hs.dictionaries(hs.sampled_from(names), HOSTILE, min_size=1,
+                                                 max_size=4)))  # fmt: skip
+
+
+def _mutated(good: bytes, how: str, where: int, value: int) -> bytes:
+    where %= len(good)
+    if how == "truncate":
+        return good[:where]
+    if how == "flip":
+        return good[:where] + bytes([good[where] ^ (1 << value % 8)]) + good[where + 1 :]
+    if how == "insert":
+        return good[:where] + bytes([value % 256]) * (value % 64 + 1) + good[where:]
+    return good[:where] + os.urandom(value % 64 + 1) + good[where + value % 64 + 1 :]
+
+
+def _structured(payload: dict, how: str, value: int) -> bytes:
+    path = [("agent", "actor", "body.0.weight"), ("agent", "critic_opt", "state", 1, "exp_avg"),
+            ("agent", "actor_opt", "param_groups"), ("config", "hidden_sizes"), ("steps",),
+            ("agent", "target_updates"), ("agent",), ("config",)][value % 8]  # fmt: skip
+    replacement = {
+        "shape": torch.zeros(value % 7 + 1, value % 5 + 1),
+        "stride": torch.zeros(1).expand(value % 1000 + 2),
+        "kind": ["a string", None, 3.5, [1, 2], {"x": 1}, True, -(2**70)][value % 7],
+        "deep": [[[[[[[[[[value]]]]]]]]]] * 50,
+    }[how]
+    data = _saved(_with(payload, path, replacement))
+    return _deflated(data) if value % 11 == 0 else data
+
+
+@settings(
+    max_examples=60,
+    deadline=None,
+    derandomize=True,
+    suppress_health_check=[HealthCheck.function_scoped_fixture],
+)
+@given(how=hs.sampled_from(["truncate", "flip", "insert", "overwrite", "shape", "stride",
+                            "kind", "deep"]),
+       where=hs.integers(0, 2**31), value=hs.integers(0, 2**31))  # fmt: skip
+def test_any_damaged_checkpoint_loads_or_is_refused_in_words(payload, how, where, value):
+    good = _saved(payload)
+    data = (_mutated(good, how, where, value) if how in ("truncate", "flip", "insert", "overwrite")
+            else _structured(payload, how, value))  # fmt: skip
+    try:
+        trainer = trainer_from_checkpoint(load_checkpoint(data))
+    except CheckpointError as err:
+        assert str(err) and "\n" not in str(err)
+        return
+    trainer.run(steps=2)  # what loads, runs
+
+
+def test_other_pickles_in_a_torch_file_are_refused(payload):
+    for thing in (eval, os.system, re.compile("x"), np.zeros(3), type, {1, 2}, b"bytes"):
+        with pytest.raises(CheckpointError):
+            load_checkpoint(_saved(_with(payload, ("agent", "x"), thing)))
