@@ -46,7 +46,7 @@ from pathlib import Path
 
 import torch
 
-from ddpg_core import limits, pool, snapshot
+from ddpg_core import compare, limits, pool, snapshot
 from ddpg_core.agents import get_algo
 from ddpg_core.batched import BatchedDDPG
 from ddpg_core.checkpoint import (
@@ -128,7 +128,7 @@ def _verdict(action: Callable[[], object]) -> Callable[[], str]:
         try:
             action()
         except CheckpointError as err:
-            return f"refused: {err}"
+            return f"refused ({err})"
         return "loaded"
 
     return run
@@ -150,10 +150,10 @@ def files(args: argparse.Namespace) -> None:
 
 # ------------------------------------------------------------------------- jobs
 class Pinger:
-    """Syncs ``run`` every ``every_s`` on a thread; how long each sync waited."""
+    """Syncs ``run`` (from ``since``) every ``every_s`` on a thread; how long each waited."""
 
-    def __init__(self, run: pool.RemoteRun, every_s: float = 0.02) -> None:
-        self.run, self.every_s, self.waits = run, every_s, []
+    def __init__(self, run: pool.RemoteRun, since: dict, every_s: float = 0.02) -> None:
+        self.run, self.since, self.every_s, self.waits = run, since, every_s, []
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._loop, daemon=True)
         self._thread.start()
@@ -161,7 +161,7 @@ class Pinger:
     def _loop(self) -> None:
         while not self._stop.wait(self.every_s):
             began = time.perf_counter()
-            self.run.call("sync", None, True)
+            self.run.call("sync", self.since, True)
             self.waits.append(time.perf_counter() - began)
 
     def stop(self) -> list[float]:
@@ -176,7 +176,7 @@ def _largest_custom() -> str:
     grid = [(b, u, w) for b in (128, 256, 512, 1024) for u in (1, 2, 4, 8, 16)
             for w in (64, 128, 256, 400, 512, 1024)]  # fmt: skip
     for batch, updates, width in grid:
-        custom = f"batch_size={batch},updates_per_step={updates},hidden_sizes={width},{width}"
+        custom = f"batch_size={batch},updates_per_step={updates},hidden_sizes={width}-{width}"
         spec = ComparisonSpec("Pendulum-v1", (*LARGEST_COMPARE[1:], custom), 10, 20_000)
         try:
             learner_limits(spec)
@@ -189,42 +189,40 @@ def _largest_custom() -> str:
 
 
 def _jobs() -> dict[str, tuple]:
-    """name -> (build, config, snapshot_fn) of each job at the page's largest settings."""
+    """name -> (build, config, snapshot_fn, since) of each job at the page's largest
+    settings, synced as its page syncs it (since: a fresh replica's mark)."""
     ddpg = get_algo("ddpg").config("paper", batch_size=256)
+    live = recipe("ddpg", "Pendulum-v1", record_states=True, look_inside=True)
+    named = ComparisonSpec("Pendulum-v1", LARGEST_COMPARE, 10, 20_000)
     custom = _largest_custom()
+    heavy = ComparisonSpec("Pendulum-v1", (*LARGEST_COMPARE[1:], custom), 10, 20_000)
     mpc = MPCConfig("cem", horizon=60, samples=1000, iterations=5, elite_frac=0.5)
     return {
         "DDPG page: paper preset, batch 256, 1M buffer": (
-            snapshot.job(recipe("ddpg", "Pendulum-v1", record_states=True, look_inside=True)),
-            ddpg, snapshot.job_snapshot),
+            snapshot.job(live), ddpg, snapshot.job_snapshot, snapshot.mark(live(ddpg))),
         "Compare: 5 variants (with paper) x 10 seeds": (
-            Comparison, ComparisonSpec("Pendulum-v1", LARGEST_COMPARE, 10, 20_000), _no_snap),
+            Comparison, named, compare.snapshot, compare.mark(Comparison(named))),
         f"Compare: 4 named + {custom}, x 10 seeds": (
-            Comparison, ComparisonSpec("Pendulum-v1", (*LARGEST_COMPARE[1:], custom), 10, 20_000),
-            _no_snap),
+            Comparison, heavy, compare.snapshot, compare.mark(Comparison(heavy))),
         "lesson 2: evaluate CEM H=60 N=1000 x5 (5 starts)": (
-            PlannerJob, [Episode(mpc, 10_000 + i) for i in range(5)], planner_snapshot),
+            PlannerJob, [Episode(mpc, 10_000 + i) for i in range(5)], planner_snapshot, None),
     }  # fmt: skip
-
-
-def _no_snap(job, since) -> dict:
-    return {}
 
 
 def jobs(args: argparse.Namespace) -> None:
     print(f"each job trains {args.seconds:.0f} s in a worker of its own; a second run there is "
           "synced every 20 ms")  # fmt: skip
     print(f"{'job':62} {'syncs':>6} {'longest (s)':>11} {'median (ms)':>11}")
-    for name, (build, config, snap) in _jobs().items():
+    for name, (build, config, snap, since) in _jobs().items():
         workers = pool.Pool(1)
         try:
-            quiet = snapshot.job(recipe("qlearning", "Pendulum-v1"))
-            watcher = workers.open(quiet, get_algo("qlearning").config(), snapshot.job_snapshot)
+            quiet, q_config = recipe("qlearning", "Pendulum-v1"), get_algo("qlearning").config()
+            watcher = workers.open(snapshot.job(quiet), q_config, snapshot.job_snapshot)
             job = workers.open(build, config, snap)
             job.call("start")
-            pinger = Pinger(watcher)
+            pinger = Pinger(watcher, snapshot.mark(quiet(q_config)))
             deadline = time.monotonic() + args.seconds
-            while time.monotonic() < deadline and job.call("sync", None, True)["running"]:
+            while time.monotonic() < deadline and job.call("sync", since, True)["running"]:
                 time.sleep(0.5)
             waits = pinger.stop()
         finally:
@@ -234,9 +232,11 @@ def jobs(args: argparse.Namespace) -> None:
 
 
 # ------------------------------------------------------------------------- cost
-COST_GRID = [(5, 128, (64, 64), 1), (20, 128, (64, 64), 1), (5, 256, (400, 300), 1),
-             (1, 1024, (1024,), 1), (1, 4096, (1024,), 1), (1, 512, (1024, 1024), 1),
-             (5, 128, (64, 64), 4), (10, 256, (256, 256), 2), (1, 4096, (4096,), 1)]  # fmt: skip
+COST_GRID = [(5, 128, (64, 64), 1), (20, 128, (64, 64), 1), (10, 64, (400, 300), 1),
+             (5, 256, (400, 300), 1), (10, 512, (64, 64), 8), (10, 1024, (64, 64), 4),
+             (20, 256, (128, 128), 2), (10, 256, (256, 256), 2), (1, 1024, (1024,), 1),
+             (1, 4096, (1024,), 1), (1, 256, (1024, 1024), 1), (1, 512, (1024, 1024), 1),
+             (5, 128, (64, 64), 4), (1, 4096, (4096,), 1)]  # fmt: skip
 
 
 def measured_step_s(agents: int, batch: int, hidden: tuple, updates: int) -> float:
@@ -263,6 +263,15 @@ def cost(args: argparse.Namespace) -> None:
             f"{1000 * model:10.1f} {1000 * measured:13.1f} {model / measured:6.2f}",
             flush=True,
         )
+    for hidden in ((64, 64), (400, 300), (1024, 1024)):
+        config = get_algo("ddpg").config(hidden_sizes=hidden)
+        trainer = Trainer("ddpg", config, "Pendulum-v1", eval_episodes=10)
+        began = time.perf_counter()
+        trainer.evaluate()
+        measured = time.perf_counter() - began
+        model = limits.eval_seconds(config, "Pendulum-v1", 10)
+        print(f"one agent's evaluation (10 episodes), {'-'.join(map(str, hidden))}: model "
+              f"{1000 * model:.0f} ms, measured {1000 * measured:.0f} ms")  # fmt: skip
     spec = ComparisonSpec("Pendulum-v1", LARGEST_COMPARE, 10, 20_000)
     configs = [variant(t).config for t in spec.variants for _ in range(spec.seeds)]
     print(f"the page's largest comparison ({' + '.join(LARGEST_COMPARE)}, x 10 seeds): model "

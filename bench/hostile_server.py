@@ -41,28 +41,32 @@ MAXIMA = {
 
 
 class Memory:
-    """The server's and its trainer processes' RSS, sampled every 0.1 s: peaks since ``mark``."""
+    """The server's, its trainer processes' and its other children's (an upload's check)
+    RSS, sampled every 0.1 s: their peaks since a time."""
 
     def __init__(self, pid: int) -> None:
         self.pid, self.samples = pid, []
         self._stop = threading.Event()
         threading.Thread(target=self._run, daemon=True).start()
 
-    def now(self) -> tuple[float, float]:
-        workers = 0.0
+    def now(self) -> tuple[float, float, float]:
+        workers = others = 0.0
         for child in children(self.pid):
-            with contextlib.suppress(OSError):
-                workers += rss_mb(child)
-        return rss_mb(self.pid), workers
+            with contextlib.suppress(OSError, StopIteration):  # ended, or a zombie
+                with open(f"/proc/{child}/cmdline", "rb") as f:
+                    trainer = b"ddpg_core.pool" in f.read()
+                mb = rss_mb(child)
+                workers, others = (workers + mb, others) if trainer else (workers, others + mb)
+        return rss_mb(self.pid), workers, others
 
     def _run(self) -> None:
         while not self._stop.wait(0.1):
-            with contextlib.suppress(OSError):
+            with contextlib.suppress(OSError, StopIteration):
                 self.samples.append((time.monotonic(), *self.now()))
 
-    def peaks(self, start: float) -> tuple[float, float]:
-        inside = [s for s in self.samples if s[0] >= start] or [(0, *self.now())]
-        return max(s[1] for s in inside), max(s[2] for s in inside)
+    def peaks(self, start: float) -> tuple[float, float, float]:
+        inside = [s[1:] for s in self.samples if s[0] >= start] or [self.now()]
+        return tuple(max(column) for column in zip(*inside, strict=True))
 
 
 class Class:
@@ -78,23 +82,27 @@ class Class:
     def longest_gap(self, start: float, end: float) -> float:
         return max(lr.figures(start, end)["longest gap"] for lr in self.learners)
 
-    def troubles(self) -> int:
-        return sum(sum(lr.exceptions.values()) + sum(lr.errors.values()) for lr in self.learners)
+    def troubles(self) -> str:
+        seen: dict[str, int] = {}
+        for lr in self.learners:
+            for text, count in [*lr.exceptions.items(), *lr.errors.items()]:
+                seen[text[:80]] = seen.get(text[:80], 0) + count
+        return "; ".join(f"{n} x {text}" for text, n in seen.items()) or "none"
 
     def leave(self) -> None:
-        done = asyncio.gather(*(lr.leave() for lr in self.learners))
-        asyncio.run_coroutine_threadsafe(_wait(done), self.loop).result(30)
+        asyncio.run_coroutine_threadsafe(self._leave(), self.loop).result(30)
         self.loop.call_soon_threadsafe(self.loop.stop)
 
-
-async def _wait(awaitable) -> None:
-    await awaitable
+    async def _leave(self) -> None:
+        await asyncio.gather(*(lr.leave() for lr in self.learners))
 
 
 # --------------------------------------------------------------------- the cases
+# A case is (path, act): the tab opens the path and waits for the page; then ``act(page)``
+# does the hostile thing and returns what the page said, and only that part is measured.
 def _idle(page) -> None:
     page.wait_for_timeout(300)
-    page.wait_for_selector(RUNNING, state="detached", timeout=180_000)
+    page.wait_for_selector(RUNNING, state="detached", timeout=600_000)
 
 
 def _open(page, url: str, path: str) -> None:
@@ -103,95 +111,99 @@ def _open(page, url: str, path: str) -> None:
     _idle(page)
 
 
-def _alerts(page, has: str) -> str:
+def _said(page, has: str) -> str:
     alert = page.locator(ALERT).filter(has_text=has).first
     alert.wait_for(timeout=180_000)
     links = alert.locator("a, img").count()
-    return f"{alert.inner_text()[:110]!r}" + (f" [{links} link(s)/image(s)!]" if links else "")
+    return f"{alert.inner_text()[:100]!r}; links or images in it: {links}"
 
 
-def _upload(data: bytes, name: str) -> Callable:
-    def case(page, url: str) -> str:
-        _open(page, url, "ddpg")
+def _upload(data: bytes, name: str) -> tuple[str, Callable]:
+    def act(page) -> str:
         page.get_by_text(PANEL, exact=True).click()
         page.locator(UPLOAD).set_input_files(
             files=[{"name": name, "mimeType": "application/octet-stream", "buffer": data}]
         )
-        return _alerts(page, "was not loaded")
+        return _said(page, "was not loaded")
 
-    return case
-
-
-def _refused_link(page, url: str) -> str:
-    _open(page, url, ISSUE_LINK)
-    said = _alerts(page, "cannot run on the class server")
-    train = page.get_by_role("button", name="Train", exact=True).count()
-    return f"{said}; Train buttons: {train}"
+    return "ddpg", act
 
 
-def _train_for(path: str, seconds: float) -> Callable:
-    def case(page, url: str) -> str:
-        _open(page, url, path)
+def _refused(page) -> str:
+    said = _said(page, "cannot run on the class server")
+    return f"{said}; Train buttons: {page.get_by_role('button', name='Train').count()}"
+
+
+def _train(seconds: float) -> Callable:
+    def act(page) -> str:
         page.get_by_role("button", name="Train", exact=True).click()
         page.wait_for_timeout(1000 * seconds)
         page.get_by_role("button", name="Pause", exact=True).click()
         _idle(page)
         steps = page.locator('[data-testid="stMetricValue"]').first.inner_text()
-        return f"trained {seconds:.0f} s, then paused: {steps}"
+        return f"trained {seconds:.0f} s, then paused at {steps} env steps per agent"
 
-    return case
+    return act
 
 
-def _planner(page, url: str) -> str:
-    _open(page, url, MPC_MAXIMA)
+def _planner(page) -> str:
     began = time.monotonic()
     page.get_by_role("button", name="Evaluate the planner on the 5 starts").click()
-    page.get_by_text("Mean return over the 5 starts", exact=False).wait_for(timeout=300_000)
+    page.get_by_text("Mean return over the 5 starts", exact=False).wait_for(timeout=600_000)
     return f"5 episodes planned in a trainer process in {time.monotonic() - began:.0f} s"
 
 
-def _long_link(page, url: str) -> str:
-    settings = ("tau", "gamma", "actor_lr", "sigma", "batch_size", "hidden_sizes", "env", "seed")
-    _open(page, url, "ddpg?" + "&".join(f"{s}={'9' * 10_000}" for s in settings))
-    return _alerts(page, "could not be used")
+LONG = "ddpg?" + "&".join(f"{s}={'9' * 10_000}" for s in (
+    "tau", "gamma", "actor_lr", "sigma", "batch_size", "hidden_sizes", "env", "seed"))  # fmt: skip
+
+
+def _nothing(page) -> str:
+    page.wait_for_timeout(15_000)
+    return "-"
+
+
+def _long_link(page) -> str:
+    return _said(page, "could not be used")
 
 
 def run_cases(args: argparse.Namespace, files: dict[str, bytes]) -> None:
     server_cpus, browser_cpus = ({0}, {1}) if args.split_cores else (None, None)
     log = Path(tempfile.gettempdir()) / "hostile_server.log"
+    markup = "![x](https://evil.example/x.png).pt"
     cases = {
+        "nothing: the class alone, 15 s (the baseline)": ("ddpg", _nothing),
         "upload: compressed, 1 GB of zeros": _upload(files["compressed: 1 GB of zeros"], "z.pt"),
-        "upload: stride 0, 250 M elements": _upload(files["stride 0: 250 M elements in 4 bytes"],
-                                                    "s.pt"),
-        "upload: markup in env_id and name": _upload(files["markup in env_id"],
-                                                     "![x](https://evil.example/x.png).pt"),
-        "link: the issue's Compare link": _refused_link,
-        f"link: the page's largest Compare, {args.seconds:.0f} s": _train_for(
-            LARGEST_COMPARE, args.seconds),
-        "lesson 2: planner at its maxima": _planner,
-        "link: 10 kB values on 8 DDPG settings": _long_link,
+        "upload: stride 0, 250 M elements": _upload(
+            files["stride 0: 250 M elements in 4 bytes"], "s.pt"),
+        "upload: markup in env_id and file name": _upload(files["markup in env_id"], markup),
+        "link: the issue's Compare link": (ISSUE_LINK, _refused),
+        f"Train the page's largest Compare, {args.seconds:.0f} s": (
+            LARGEST_COMPARE, _train(args.seconds)),
+        "lesson 2: Evaluate the planner at its maxima": (MPC_MAXIMA, _planner),
+        "link: 10 kB values on 8 DDPG settings": (LONG, _long_link),
     }  # fmt: skip
     with running_app(log, cpus=server_cpus) as app, learner_browser(browser_cpus) as browser:
         visit_home(browser, app.url)
         memory, klass = Memory(app.pid), Class(app.url, args.learners)
         time.sleep(15)  # the class opens its pages and starts training
-        page = browser.new_page()
+        began, page = time.monotonic(), browser.new_page()
         print(f"{args.learners} learners train on /ddpg throughout (server log: {log})")
-        print(f"{'case':44} {'s':>5} {'server +MB':>10} {'workers +MB':>11} {'gap (s)':>7}  said")
-        for name, case in cases.items():
-            server0, workers0 = memory.now()
-            start = time.monotonic()
+        print(f"{'case':46} {'s':>5} {'server':>6} {'trainers':>8} {'others':>6} {'gap':>5}"
+              "  what the page said (MB: peak rise while the case ran; gap: the class's "
+              "longest wait for a redraw, s)")  # fmt: skip
+        for name, (path, act) in cases.items():
+            _open(page, app.url, path)
+            before, start = memory.now(), time.monotonic()
             try:
-                said = case(page, app.url)
+                said = act(page)
             except Exception as err:  # a case that did not end as expected: say so, go on
                 said = f"FAILED: {type(err).__name__}: {str(err)[:100]}"
             end = time.monotonic()
-            server1, workers1 = memory.peaks(start)
-            print(f"{name:44} {end - start:5.1f} {server1 - server0:10.1f} "
-                  f"{workers1 - workers0:11.1f} {klass.longest_gap(start, end):7.2f}  {said}",
-                  flush=True)  # fmt: skip
-        print(f"the class's exceptions and errors: {klass.troubles()}; longest gap over the "
-              f"whole run {klass.longest_gap(start - 600, end):.2f} s")  # fmt: skip
+            rise = [peak - b for peak, b in zip(memory.peaks(start), before, strict=True)]
+            print(f"{name:46} {end - start:5.1f} {rise[0]:6.1f} {rise[1]:8.1f} {rise[2]:6.1f} "
+                  f"{klass.longest_gap(start, end):5.2f}  {said}", flush=True)  # fmt: skip
+        print(f"the class's longest gap over all cases: {klass.longest_gap(began, end):.2f} s; "
+              f"its exceptions and errors: {klass.troubles()}")  # fmt: skip
         klass.leave()
 
 
@@ -202,7 +214,7 @@ def every_lesson_at_maxima(args: argparse.Namespace) -> None:
         visit_home(browser, app.url)
         memory = Memory(app.pid)
         time.sleep(2)
-        server0, workers0 = memory.now()
+        server0, workers0, _ = memory.now()
         print(f"before: server {server0:.0f} MB, trainer processes {workers0:.0f} MB")
         for path, press in MAXIMA.items():
             page = browser.new_page()
@@ -215,13 +227,13 @@ def every_lesson_at_maxima(args: argparse.Namespace) -> None:
                 page.get_by_role("button", name="Evaluate the planner on the 5 starts").click()
                 page.get_by_text("Mean return over", exact=False).wait_for(timeout=300_000)
             _idle(page)
-            server, workers = memory.now()
+            server, workers, _ = memory.now()
             print(
                 f"{path.split('?')[0]:28} server {server:6.0f} MB ({server - server0:+5.0f}), "
                 f"trainer processes {workers:6.0f} MB ({workers - workers0:+5.0f})",
                 flush=True,
             )
-        server, workers = memory.now()
+        server, workers, _ = memory.now()
         print(f"one learner at every lesson's maxima: {server - server0:.0f} MB in the server "
               f"and {workers - workers0:.0f} MB in its trainer processes "
               f"({server - server0 + workers - workers0:.0f} MB in all)")  # fmt: skip

@@ -27,10 +27,13 @@ takes only the child with it.
 from __future__ import annotations
 
 import io
+import itertools
 import os
 import resource
+import signal
 import subprocess
 import sys
+import threading
 import warnings
 import zipfile
 from collections.abc import Callable
@@ -41,13 +44,16 @@ import gymnasium as gym
 import torch
 
 from ddpg_core.agents import ALGOS, get_algo
-from ddpg_core.config import ConfigError, from_dict, to_dict
+from ddpg_core.config import ConfigError, from_dict, shorten, to_dict
+from ddpg_core.nets import set_torch_threads
+from ddpg_core.pool import child_env
 from ddpg_core.trainer import Trainer
 
 FORMAT = "ddpg-lab-checkpoint"
 VERSION = 1
 MAX_BYTES = 50 * 2**20  # as a file, and unpacked
-MAX_ENTRIES = 1_000  # files inside the archive (an agent's checkpoint has about 200)
+MAX_ENTRIES = 1_000  # files inside the archive (an agent's checkpoint has about 100)
+MAX_PICKLE = 256 * 2**10  # its data.pkl (a TD3 agent's: 10 kB); unpickling is Python code
 MAX_VALUES = 100_000  # values inside the payload: tensors, numbers, strings, containers
 MAX_TEXT = 1_000  # characters of one string
 ZIP_MAGIC = b"PK\x03\x04"
@@ -56,6 +62,8 @@ DTYPES = {torch.float32, torch.float64, torch.float16, torch.bfloat16, torch.int
           torch.int32, torch.int16, torch.int8, torch.uint8, torch.bool}  # fmt: skip
 CHILD_MEMORY_MB = 1024  # what loading one upload may add to a fresh interpreter's memory
 CHILD_TIMEOUT_S = 60.0  # ... and how long it may take (a fresh interpreter starts in ~2 s)
+CHILDREN = 2  # uploads checked at once (each child holds ~230 MB); the others wait their turn
+_CHECKING = threading.BoundedSemaphore(CHILDREN)
 _REFUSED, _TOO_BIG = 3, 4  # the child's exit codes
 
 
@@ -123,7 +131,8 @@ def trainer_from_checkpoint(payload: dict[str, Any], **trainer_kwargs: Any) -> T
         raise CheckpointError(f"its settings are not valid: {err}") from None
     try:
         trainer = Trainer(algo.name, config, payload["env_id"], payload["seed"], **trainer_kwargs)
-    except (ConfigError, TypeError) as err:  # e.g. DDPG's settings for a discrete environment
+    except (ConfigError, TypeError, gym.error.Error) as err:  # e.g. DDPG on discrete actions,
+        # or an environment whose package is not installed here
         raise CheckpointError(f"its agent cannot run on {payload['env_id']}: {err}") from None
     _check_agent(trainer, payload["agent"])
     try:
@@ -175,6 +184,10 @@ def _check_archive(data: bytes) -> None:
     unpacked = sum(e.file_size for e in entries)
     if unpacked > MAX_BYTES:
         raise CheckpointError(f"its contents unpack to {unpacked / 2**20:.0f} MB, over the limit")
+    if any(e.filename.endswith(".pkl") and e.file_size > MAX_PICKLE for e in entries):
+        raise CheckpointError(
+            f"its table of contents is over {MAX_PICKLE // 2**10} kB; an agent's takes about 10 kB"
+        )
 
 
 def _why_unreadable(err: Exception) -> str:
@@ -244,6 +257,20 @@ def _check_header(payload: Any) -> None:
     for name in ("config", "agent"):
         if not isinstance(payload[name], dict):
             raise CheckpointError(f"its {name} is not a table of settings")
+    _check_networks(payload["config"].get("hidden_sizes"))
+
+
+def _check_networks(sizes: Any) -> None:
+    """Networks (actor and critic) whose hidden layers alone hold more than a checkpoint can
+    are refused before anything is built: a file cannot hold their weights."""
+    if not isinstance(sizes, list | tuple) or not all(isinstance(s, int) for s in sizes):
+        return  # no networks, or settings the config's own check refuses
+    weights = 2 * 4 * sum(a * b for a, b in itertools.pairwise(sizes))  # bytes, float32
+    if weights > MAX_BYTES:
+        raise CheckpointError(
+            f"its settings describe networks of {weights / 2**20:,.0f} MB, more than a "
+            f"checkpoint of at most {MAX_BYTES // 2**20} MB can hold"
+        )
 
 
 def check_env_id(env_id: Any) -> None:
@@ -254,8 +281,7 @@ def check_env_id(env_id: Any) -> None:
 
 
 def _short(value: Any, most: int = 60) -> str:
-    text = repr(value)
-    return text if len(text) <= most else f"{text[:most]}…"
+    return shorten(repr(value), most)
 
 
 def _names(keys: list[Any]) -> str:
@@ -358,28 +384,42 @@ def check_in_child(data: bytes, memory_mb: int = CHILD_MEMORY_MB,
     """Load ``data`` as ``load_checkpoint`` and ``trainer_from_checkpoint`` would, in a
     child process allowed ``memory_mb`` MB more than a fresh interpreter and
     ``timeout_s`` seconds; raise CheckpointError with the child's reason, or with the
-    limit it ran into. Loading the same bytes here afterwards takes no more than that."""
-    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-    path = os.pathsep.join(p for p in (root, os.environ.get("PYTHONPATH")) if p)
+    limit it ran into. Loading the same bytes here afterwards does the same work (bounded by
+    ``_check_archive``: at most ``MAX_PICKLE`` of Python unpickling, the rest plain reads).
+    At most ``CHILDREN`` checks run at once, server-wide; a file waits its turn."""
+    if not _CHECKING.acquire(timeout=timeout_s):
+        raise CheckpointError(
+            "the server is busy checking other learners' files: upload it again in a minute"
+        )
+    try:
+        _check_in_child(data, memory_mb, timeout_s)
+    finally:
+        _CHECKING.release()
+
+
+def _check_in_child(data: bytes, memory_mb: int, timeout_s: float) -> None:
     try:
         child = subprocess.run(
             [sys.executable, "-m", "ddpg_core.checkpoint", str(memory_mb)], input=data,
-            capture_output=True, timeout=timeout_s, env={**os.environ, "PYTHONPATH": path},
+            capture_output=True, timeout=timeout_s, env=child_env(),
         )  # fmt: skip
     except subprocess.TimeoutExpired:
         raise CheckpointError(f"refused: loading it took longer than {timeout_s:.0f} s") from None
     if child.returncode == _REFUSED:
         raise CheckpointError(child.stdout.decode("utf-8", "replace").strip())
-    if child.returncode != 0:
+    if child.returncode in (_TOO_BIG, -signal.SIGKILL, -signal.SIGSEGV):
         raise CheckpointError(
             f"refused: loading it needed more than the {memory_mb:,} MB of memory one "
             "upload may use on this server"
         )
+    if child.returncode != 0:
+        raise CheckpointError(f"it could not be checked (the check ended with {child.returncode})")
 
 
 def _child(memory_mb: int) -> int:
     """The child of ``check_in_child``: the file on stdin; exit 0 if it loads."""
     data = sys.stdin.buffer.read(MAX_BYTES + 1)
+    set_torch_threads(1)  # as every entry point: no thread pools to reserve memory for
     with open("/proc/self/statm") as f:  # pages of virtual memory in use, torch imported
         in_use = int(f.read().split()[0]) * os.sysconf("SC_PAGE_SIZE")
     limit = in_use + memory_mb * 2**20

@@ -134,15 +134,12 @@ class Comparison:
         self.steps, self.wall_s = 0, 0.0
         self.evals: dict[Key, list[dict]] = {k: [] for k in self.keys()}
         self.diverged_at: dict[Key, int | None] = dict.fromkeys(self.keys())
-        self._groups: list | None = None
+        self._groups: list = []  # the batches built so far (one a unit of work: see run)
+        self._to_build: list[list[Key]] | None = None  # the members of those still to build
+        self.finished = False  # every agent trained and evaluated at spec.steps
 
     def keys(self) -> list[Key]:
         return [(v, seed) for v in range(len(self.variants)) for seed in range(self.spec.seeds)]
-
-    @property
-    def finished(self) -> bool:
-        groups = self._groups or ()
-        return self.steps >= self.spec.steps and not any(g.evaluating for g in groups)
 
     def advance(self, steps: int) -> None:
         """Train every agent ``steps`` env steps further (at most to ``spec.steps``)."""
@@ -150,9 +147,10 @@ class Comparison:
 
     def run(self, budget_s: float) -> int:
         """Train for about ``budget_s`` seconds (a worker's chunk, ``ddpg_core.pool``), the
-        batches in step, ``CHUNK`` env steps at a time; every batch checks the deadline
-        after each env step and each agent's evaluation. The env steps done (1 if only
-        evaluations were), 0 when finished."""
+        batches in step, ``CHUNK`` env steps at a time. The deadline is checked after each
+        batch is built (the first calls build them, about 0.03 s an agent), and by every
+        batch after each env step and each agent's evaluation. The env steps done (1 if
+        only building or evaluations were), 0 when finished."""
         deadline, before = time.perf_counter() + budget_s, self.steps
         while not self.finished:
             self._advance_to(min(self.steps + CHUNK, self.spec.steps), deadline)
@@ -167,15 +165,29 @@ class Comparison:
         """Every batch towards ``target`` env steps (each does at least one env step or
         evaluation, unless there already); ``steps`` is then what all have done."""
         began = time.perf_counter()
-        if self._groups is None:
-            self._groups = _groups(self.spec, self.variants)
+        if not self._built(deadline):
+            self.wall_s += time.perf_counter() - began
+            return
         for group in self._groups:
             if group.advance_to(target, deadline) and time.perf_counter() >= deadline:
                 break
         for key, evals, diverged_at in (r for g in self._groups for r in g.agent_runs()):
             self.evals[key], self.diverged_at[key] = evals, diverged_at
         self.steps = min(group.steps for group in self._groups)
+        evaluating = any(group.evaluating for group in self._groups)
+        self.finished = self.steps >= self.spec.steps and not evaluating
         self.wall_s += time.perf_counter() - began
+
+    def _built(self, deadline: float) -> bool:
+        """Build the batches still to build, one at a time until ``deadline``; whether all
+        are, with time left to train."""
+        if self._to_build is None:
+            self._to_build = member_groups(self.spec, self.variants)
+        while self._to_build:
+            self._groups.append(_group(self.spec, self.variants, self._to_build.pop(0)))
+            if time.perf_counter() >= deadline:
+                return False
+        return True
 
     def result(self) -> dict[str, Any]:
         """The comparison as JSON-ready data (the schema ``compare --out`` writes)."""
@@ -209,13 +221,17 @@ def mark(comparison: Comparison) -> dict[str, Any]:
 def snapshot(comparison: Comparison, since: dict[str, Any]) -> dict[str, Any]:
     """What changed in ``comparison`` since a replica's ``mark`` (the worker's side)."""
     return {"steps": comparison.steps, "wall_s": comparison.wall_s,
-            "diverged_at": comparison.diverged_at,
+            "finished": comparison.finished, "diverged_at": comparison.diverged_at,
             "evals": {k: e[since["evals"][k]:] for k, e in comparison.evals.items()}}  # fmt: skip
 
 
 def apply(replica: Comparison, snap: dict[str, Any]) -> None:
     """Bring a page's replica up to the worker's comparison."""
-    replica.steps, replica.wall_s = snap["steps"], snap["wall_s"]
+    replica.steps, replica.wall_s, replica.finished = (
+        snap["steps"],
+        snap["wall_s"],
+        snap["finished"],
+    )
     replica.diverged_at = dict(snap["diverged_at"])
     for key, new in snap["evals"].items():
         replica.evals[key].extend(new)
@@ -304,11 +320,6 @@ def _group(spec: ComparisonSpec, variants: list[Variant], members: list[Key]):
     return kind(members, configs, spec)
 
 
-def _groups(spec: ComparisonSpec, variants: list[Variant]) -> list:
-    """The batches (and single Trainers) that train the comparison's agents."""
-    return [_group(spec, variants, members) for members in member_groups(spec, variants)]
-
-
 def train_batch(spec: ComparisonSpec, members: list[Key]) -> list[tuple[Key, list, int | None]]:
     """Train one batch of ``spec`` for all its steps: what a Ray task does."""
     group = _group(spec, [variant(text, spec.env_id) for text in spec.variants], members)
@@ -336,6 +347,7 @@ def run_on_ray(spec: ComparisonSpec, address: str | None = None) -> Comparison:
         for key, evals, diverged_at in rows:
             comparison.evals[key], comparison.diverged_at[key] = evals, diverged_at
     comparison.steps, comparison.wall_s = spec.steps, time.perf_counter() - began
+    comparison.finished = True
     return comparison
 
 

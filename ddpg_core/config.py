@@ -10,6 +10,7 @@ other field means building a new agent.
 from __future__ import annotations
 
 import dataclasses
+import re
 import types
 import typing
 from collections.abc import Iterable
@@ -50,11 +51,12 @@ def check_sizes(name: str, sizes: tuple[int, ...], *, min_len: int = 1) -> None:
     if not min_len <= len(sizes) <= MAX_LAYERS or any(not 1 <= s <= MAX_WIDTH for s in sizes):
         raise ConfigError(
             f"{name} must be {min_len} to {MAX_LAYERS} layer widths between 1 and {MAX_WIDTH}; "
-            f"got {_shown(sizes)}"
+            f"got {shorten(sizes)}"
         )
 
 
-def _shown(value: Any, most: int = 60) -> str:
+def shorten(value: Any, most: int = 60) -> str:
+    """``str(value)``, cut to ``most`` characters with an ellipsis (for a message)."""
     text = str(value)
     return text if len(text) <= most else f"{text[:most]}…"
 
@@ -82,8 +84,10 @@ def parse_value(config_cls: type, key: str, text: str) -> Any:
             if text.lower() not in {"true", "false", "1", "0", "yes", "no", "on", "off"}:
                 raise ValueError
             return text.lower() in {"true", "1", "yes", "on"}
-        if typing.get_origin(kind) is tuple:
-            return tuple(int(part) for part in text.replace(" ", "").split(",") if part)
+        if typing.get_origin(kind) is tuple:  # 64,64 or 64-64 (and 64 alone)
+            if not re.fullmatch(r"\d+([,-]\d+)*", text.replace(" ", "")):
+                raise ValueError
+            return tuple(int(part) for part in re.split(r"[,-]", text.replace(" ", "")))
         if isinstance(kind, types.UnionType):  # "int | None" and the like
             return None if text.lower() == "none" else typing.get_args(kind)[0](text)
         return kind(text)
@@ -93,7 +97,7 @@ def parse_value(config_cls: type, key: str, text: str) -> Any:
 
 def _type_name(kind: Any) -> str:
     if typing.get_origin(kind) is tuple:
-        return "comma-separated whole numbers, e.g. 64,64"
+        return "whole numbers, e.g. 64,64 (64-64 in a Compare variant)"
     return {bool: "true or false", int: "a whole number", float: "a number"}.get(kind, str(kind))
 
 
@@ -142,7 +146,7 @@ def from_dict(config_cls: type, data: dict[str, Any]) -> Any:
     types_ = _field_types(config_cls)
     unknown = [k for k in data if k not in types_]
     if unknown:
-        raise ConfigError(f"unknown setting {_shown(unknown[0])!r}")
+        raise ConfigError(f"unknown setting {shorten(unknown[0])!r}")
     return build(config_cls, **{k: _typed(k, types_[k], v) for k, v in data.items()})
 
 
@@ -156,7 +160,7 @@ def _typed(key: str, kind: Any, value: Any) -> Any:
             return value
     elif _is(kind, value):
         return value
-    raise ConfigError(f"{key} expects {_type_name(kind)}; got {_shown(value)!r}")
+    raise ConfigError(f"{key} expects {_type_name(kind)}; got {shorten(value)!r}")
 
 
 def _is(kind: Any, value: Any) -> bool:

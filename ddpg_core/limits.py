@@ -9,15 +9,16 @@ bound. Their cost, in seconds of one core of this repository's 2-core machine, i
 modelled as
 
     env step    = Σ_agents  U · (γ + B · (α · MACs + β · units))
-    evaluation  = T · E · (γ_env + α · MACs)          (one agent: E greedy episodes)
+    evaluation  = T · E · (γ_env + α/3 · MACs)        (one agent: E greedy episodes)
 
 with U updates per step, B transitions per minibatch, MACs the multiply-adds of one
 forward pass of actor and critic (Σ over layers of inputs × outputs: the width² term),
 units the hidden units of both (activations are written and read again at each layer),
 T the episode length and E the evaluation episodes. α, β, γ were measured by
-``bench/hostile.py --cost`` (BENCHMARKS.md, "Safe to host"), which prints the model
-against measured times; the model overestimates most settings, and underestimates the
-widest networks (4,096 units), which ``MAX_UNITS`` keeps off the page.
+``bench/hostile.py cost`` (BENCHMARKS.md, "Safe to host"), which prints the model
+against measured times: chosen to be at least the measured time at a slow hour of the
+machine (up to about twice it at a fast one), for networks of up to ``MAX_UNITS`` units a
+layer; wider ones (4,096 units) take up to three times the model, and are kept off the page.
 
 The page's limits are a learner's, not the command line's: ``check_comparison`` bounds
 what one Compare (its variants, a custom variant, a link) may ask, with a message naming
@@ -36,9 +37,9 @@ from ddpg_core.agents.ddpg import DDPGConfig
 from ddpg_core.config import ConfigError
 from ddpg_core.envs import make_env
 
-ALPHA = 0.15e-9  # s per multiply-add of a forward pass with its backward (fused Adam)
-BETA = 10e-9  # s per hidden unit and minibatch row (the activations' traffic)
-GAMMA = 0.4e-3  # s per agent and update: the framework's fixed cost, and the env step
+ALPHA = 0.3e-9  # s per multiply-add of a forward pass with its backward (fused Adam)
+BETA = 15e-9  # s per hidden unit and minibatch row (the activations' traffic)
+GAMMA = 0.8e-3  # s per agent and update: the framework's fixed cost, and the env step
 GAMMA_ENV = 50e-6  # s per environment step of an evaluation episode
 STEP_S = 0.25  # one env step of a learner's job, at most (a turn is 2 s; the watchdog 5 s)
 EVAL_S = 1.0  # one agent's evaluation, at most
@@ -71,7 +72,8 @@ def eval_seconds(config: DDPGConfig, env_id: str, episodes: int) -> float:
     """The model's seconds of one agent's evaluation (``episodes`` greedy episodes)."""
     obs, act = _dims(env_id)
     steps = gym.spec(env_id).max_episode_steps or 1_000
-    return steps * episodes * (GAMMA_ENV + ALPHA * forward_macs(config, obs, act))
+    forward = ALPHA / 3 * forward_macs(config, obs, act)  # no backward pass: about a third
+    return steps * episodes * (GAMMA_ENV + forward)
 
 
 def check_comparison(configs: Sequence[DDPGConfig], env_id: str, episodes: int, what: str) -> None:

@@ -7,7 +7,7 @@ the worker's pipe::
 
     run = default_pool().open(build, config, snapshot_fn, owner=session_id)
     run.call("start")                          # train it, chunk after chunk, in turns
-    run.call("start", True)                    # ... and answer only once it has stopped
+    stopped = run.start_and_wait()             # ... a future, resolved once it has stopped
     run.call("pause")                          # stop after this chunk; then job.pause()
     state = run.call("sync", since, True)      # {snap, running, error, position, sharing}
     value = run.call("apply", fn, *args)       # fn(job, *args) in the worker (fn pickles)
@@ -58,6 +58,7 @@ import itertools
 import logging
 import os
 import pickle
+import queue
 import socket
 import subprocess
 import sys
@@ -188,6 +189,7 @@ class Pool:
         self._owned: Counter[Hashable] = Counter()  # open runs per owner (learner)
         self._closing = threading.Event()
         self._watchdog: threading.Thread | None = None
+        self._to_close: queue.SimpleQueue[RemoteRun] = queue.SimpleQueue()
 
     def open(
         self, build: Build, config: Any, snapshot_fn: SnapshotFn, owner: Hashable = None
@@ -252,14 +254,33 @@ class Pool:
                 self._workers[i] = _Worker(self.slice_s)
         return min(self._workers, key=lambda w: (w.late() > PING_S, w.load, w.runs))
 
+    def close_later(self, run: RemoteRun) -> None:
+        """Close ``run`` from the watchdog's thread: for a finalizer, which may run inside
+        any code of any thread (one holding this pool's or a worker's lock, say)."""
+        self._to_close.put(run)
+
+    def close_pending(self) -> None:
+        """Close the runs that finalizers handed over (the watchdog does, every PING_S)."""
+        while True:
+            try:
+                run = self._to_close.get_nowait()
+            except queue.Empty:
+                return
+            run.close()
+
     def _watch(self) -> None:
-        """Ping every worker that has runs; kill one that is stuck (see the module)."""
+        """Close what finalizers handed over, ping every worker that has runs, kill one
+        that is stuck (see the module)."""
         while not self._closing.wait(PING_S):
-            for worker in self.workers():
-                if worker.stuck():
-                    worker.kill_stuck()
-                elif worker.runs:
-                    worker.ping()
+            try:
+                self.close_pending()
+                for worker in self.workers():
+                    if worker.stuck():
+                        worker.kill_stuck()
+                    elif worker.runs:
+                        worker.ping()
+            except Exception:  # the watchdog must outlive anything one worker does
+                _LOG.exception("trainer pool watchdog")
 
 
 def complete(
@@ -311,11 +332,9 @@ class _Worker:
 
     def __init__(self, slice_s: float) -> None:
         ours, theirs = socket.socketpair()
-        root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-        path = os.pathsep.join(p for p in (root, os.environ.get("PYTHONPATH")) if p)
         self.process = subprocess.Popen(
             [sys.executable, "-m", "ddpg_core.pool", str(theirs.fileno()), str(slice_s)],
-            pass_fds=(theirs.fileno(),), env={**os.environ, "PYTHONPATH": path},
+            pass_fds=(theirs.fileno(),), env=child_env(),
         )  # fmt: skip
         theirs.close()
         self.conn = Connection(ours.detach())
@@ -328,23 +347,35 @@ class _Worker:
         self._stuck = False
         self._cpu_mark: tuple[int, float] | None = None  # (oldest late call, its CPU then)
         self._ids = itertools.count()
-        self._lock = threading.Lock()  # one message at a time on the pipe
+        self._lock = threading.Lock()  # the state above; never held while the pipe blocks
+        self._sending = threading.Lock()  # one message at a time on the pipe
         threading.Thread(target=self._read, name="ddpg-lab-pipe", daemon=True).start()
 
     def call(self, run_id: int, op: str, *args: Any, prompt: bool = True) -> Future:
         """Send ``op``; ``prompt``: the worker must answer between two chunks (not only once
-        a job has stopped), and the watchdog holds it to that."""
+        a job has stopped), and the watchdog holds it to that (a send that blocks because
+        the worker reads nothing counts as waiting too)."""
         future: Future = Future()
         request = next(self._ids)
         message = pickle.dumps((request, run_id, op, args))
-        with self._lock:
-            if not self.alive:
-                raise WorkerGoneError(STUCK if self._stuck else ENDED)
-            self._pending[request] = future
-            if prompt:
-                self._prompt[request] = time.monotonic()
-            self.conn.send_bytes(message)
+        with self._sending:
+            with self._lock:
+                if not self.alive:
+                    raise self._gone()
+                self._pending[request] = future
+                if prompt:
+                    self._prompt[request] = time.monotonic()
+                if op == "start":
+                    self.load += 1  # until its answer says how many train here
+            try:
+                self.conn.send_bytes(message)
+            except OSError:  # it ended before the reader saw the pipe end
+                self._died()
+                raise self._gone() from None
         return future
+
+    def _gone(self) -> WorkerGoneError:
+        return WorkerGoneError(STUCK if self._stuck else ENDED)
 
     def late(self) -> float:
         """Seconds the oldest call that must be answered at once has waited since the
@@ -371,8 +402,9 @@ class _Worker:
         return (late >= WATCHDOG_S and computing) or late >= HANG * WATCHDOG_S
 
     def ping(self) -> None:
-        """Send a ping, unless one is on its way."""
-        if self.late() == 0.0:
+        """Send a ping, unless one is on its way, or another message is being sent (that
+        one's wait counts already)."""
+        if self.late() == 0.0 and not self._sending.locked():
             with contextlib.suppress(WorkerGoneError):
                 self.call(-1, "ping")
 
@@ -401,14 +433,27 @@ class _Worker:
             self._died()
 
     def _died(self) -> None:
+        """The worker is gone (or its pipe unusable): end it, fail every call waiting on it."""
         with self._lock:
+            if not self.alive:
+                return
             self.alive = False
             pending, self._pending, self._prompt = self._pending, {}, {}
         with contextlib.suppress(OSError):
             self.conn.close()
+        self.process.kill()  # if it still runs: nothing can reach it any more
         _LOG.warning("trainer worker %s ended (%s)", self.process.pid, self.process.wait())
         for future in pending.values():
-            future.set_exception(WorkerGoneError(STUCK if self._stuck else ENDED))
+            future.set_exception(self._gone())
+
+
+def child_env() -> dict[str, str]:
+    """The environment of a child interpreter that imports this ``ddpg_core`` (whatever the
+    current directory), with one allocator arena per thread kind (glibc's default reserves
+    64 MB of address space per thread, which a child under ``RLIMIT_AS`` would pay)."""
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    path = os.pathsep.join(p for p in (root, os.environ.get("PYTHONPATH")) if p)
+    return {**os.environ, "PYTHONPATH": path, "MALLOC_ARENA_MAX": "2"}
 
 
 def _cpu_s(pid: int) -> float:
@@ -473,9 +518,11 @@ class _Server:
 
     # ------------------------------------------------------------ scheduling
     def _trainable(self) -> list[int]:
-        """Running runs whose page is looking, in queue order (the head trains)."""
+        """Running runs whose page is looking (or waiting for them to stop: a Step), in
+        queue order (the head trains)."""
         now = time.monotonic()
-        return [i for i in self.queue if now - self.runs[i].seen <= ORPHAN_S]
+        runs = self.runs
+        return [i for i in self.queue if runs[i].waiting or now - runs[i].seen <= ORPHAN_S]
 
     def _train(self, trainable: list[int]) -> None:
         head = self.runs[trainable[0]]

@@ -54,7 +54,8 @@ class TrainerJob:
         """Train for about ``budget_s`` seconds towards the Step's target or the cap; 0
         once there (or diverged): the pool then stops the run."""
         trainer = self.trainer
-        left = min(self.until or self.max_steps, self.max_steps) - trainer.steps
+        end = self.max_steps if self.until is None else min(self.until, self.max_steps)
+        left = end - trainer.steps
         if left <= 0 or trainer.diverged:
             self.until = None
             return 0

@@ -44,7 +44,8 @@ STEP_BUDGET_S = 1.0  # planning per click here, in the web server (whole episode
 
 def planned(bar, total: int, done: int) -> None:
     """A progress bar for episodes planned in a trainer process."""
-    bar.progress(done / total, text=f"Planning in a trainer process: episode {done + 1} of {total}")
+    episode = min(done + 1, total)
+    bar.progress(done / total, text=f"Planning in a trainer process: episode {episode} of {total}")
 
 
 def in_trainer(key: str, episodes: int, plan) -> None:
@@ -214,7 +215,11 @@ b1.button(
     type="primary",
     help="Plan from the current state, then apply the first planned torque.",
 )
-b2.button("20 steps", key="mb.step20", on_click=mpc.run, args=(20,), disabled=mpc.done)
+b2.button(
+    "20 steps", key="mb.step20", on_click=mpc.run, args=(20,), kwargs={"budget_s": STEP_BUDGET_S},
+    disabled=mpc.done,
+    help=f"20 steps, or as many as {STEP_BUDGET_S:g} s of planning allows (then press again).",
+)  # fmt: skip
 b3.button(
     "Rest of the episode",
     key="mb.finish",

@@ -77,7 +77,8 @@ with left:
         f"A custom variant (optional): changes to the {preset_for(env_id)} preset as "
         "KEY=VALUE,...",
         placeholder="tau=0.005,sigma=0.3", key="compare.custom",
-        help="Any DDPG setting by its name, as `python -m ddpg_core train --set` takes it.",
+        help="Any DDPG setting by its name, as `python -m ddpg_core train --set` takes it; "
+        "layer widths with dashes (`hidden_sizes=128-128`), since commas separate the settings.",
     )  # fmt: skip
 with right:
     link_choice("steps", "compare.steps", STEPS, 6_000)

@@ -40,8 +40,9 @@ def _trainer(at: AppTest) -> Trainer:
 
 
 def _read(markdown: str) -> str:
-    """A notice as the learner reads it: the page escapes every mark of a file's strings."""
-    return re.sub(r"\\(.)", r"\1", markdown)
+    """A notice as the learner reads it: the page escapes every mark of a file's strings
+    and breaks addresses with invisible word joiners (``ui/markup.py``)."""
+    return re.sub(r"\\(.)", r"\1", markdown).replace("\u2060", "")
 
 
 def _ok(at: AppTest) -> AppTest:

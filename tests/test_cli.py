@@ -58,7 +58,7 @@ def test_diverged_run_is_reported(tmp_path, capsys):
         (["train", "--set", "LIVE=tau"], "unknown setting 'LIVE'"),  # a ClassVar, not a field
         (["train", "--algo", "td3", "--set", "policy_delay=0"], r"policy_delay must be in \[1"),
         (["train", "--set", "batch_size=big"], "batch_size expects a whole number"),
-        (["train", "--set", "hidden_sizes=a,b"], "hidden_sizes expects comma-separated"),
+        (["train", "--set", "hidden_sizes=a,b"], "hidden_sizes expects whole numbers"),
         (["train", "--set", "noise=pink"], "noise must be one of ou, gaussian"),
         (["train", "--preset", "slow"], "ddpg has no preset 'slow'"),
         (["train", "--algo", "dqn", "--preset", "paper"], "dqn has no preset"),

@@ -27,6 +27,7 @@ import pickle
 import re
 import signal
 import string
+import threading
 import time
 import tomllib
 import zipfile
@@ -162,10 +163,24 @@ def test_the_upload_is_loaded_first_in_a_child_with_capped_memory(payload):
     check_in_child(_saved(payload))  # a good file passes
     with pytest.raises(CheckpointError, match="compressed"):  # the child's reason comes back
         check_in_child(_deflated(_saved(payload)))
-    # a network too large for the child's memory: the child dies of it, not this process
+    # networks too large for the child's memory: the child dies of it, not this process
+    wide = _with(payload, ("config", "hidden_sizes"), [2048, 2048])
+    with pytest.raises(CheckpointError, match="more than the 50 MB"):
+        check_in_child(_saved(wide), memory_mb=50)
+
+
+def test_uploads_beyond_the_checks_at_once_wait_their_turn_and_are_told(payload, monkeypatch):
+    from ddpg_core import checkpoint
+
+    monkeypatch.setattr(checkpoint, "_CHECKING", threading.BoundedSemaphore(1))
+    checkpoint._CHECKING.acquire()  # another learner's upload is being checked
+    with pytest.raises(CheckpointError, match="busy checking other learners' files"):
+        checkpoint.check_in_child(_saved(payload), timeout_s=0.2)
+
+
+def test_settings_for_networks_larger_than_any_file_are_refused_before_building(payload):
     wide = _with(payload, ("config", "hidden_sizes"), [4096, 4096, 4096, 4096])
-    with pytest.raises(CheckpointError, match="more than the 200 MB"):
-        check_in_child(_saved(wide), memory_mb=200)
+    assert _refused(_saved(wide), "networks of 384 MB, more than a checkpoint") < 20
 
 
 # ------------------------------------------------------------ 3. budgets, limits
@@ -194,10 +209,10 @@ def test_the_compare_pages_own_largest_settings_fit_a_learners_limits():
 
 
 def _work(comparison: Comparison) -> int:
-    """Env steps of every batch (one per batched step, one per single trainer's step) and
-    evaluations of every batched agent so far."""
-    total = 0
-    for group in comparison._groups or ():
+    """Batches built, env steps of every batch (one per batched step, one per single
+    trainer's step) and evaluations of every batched agent so far."""
+    total = len(comparison._groups)
+    for group in comparison._groups:
         if hasattr(group, "engine"):
             total += group.engine.steps + sum(len(r.evals) for r in group.engine.runs)
         else:
@@ -266,6 +281,19 @@ def test_new_runs_go_to_the_worker_with_the_shortest_queue():
         workers.close()
 
 
+def test_a_step_that_outlasts_the_orphan_time_is_not_passed_over():
+    workers = Pool(1)
+    try:
+        config = get_algo("ddpg").config()
+        build = recipe("ddpg", "Pendulum-v1", eval_every=10**6, eval_episodes=1)
+        run = workers.open(snapshot.job(build), config, snapshot.job_snapshot)
+        run.call("apply", snapshot.set_steps, 3_000)  # several seconds, with no sync meanwhile
+        run.start_and_wait().result(120)  # the page waits for its Step: never an orphan
+        assert run.call("sync", snapshot.mark(build(config)), True)["snap"]["steps"] == 3_000
+    finally:
+        workers.close()
+
+
 def test_an_answer_the_page_cannot_read_ends_the_worker_not_its_pipe():
     workers = Pool(1)
     try:
@@ -289,10 +317,12 @@ def test_download_after_the_worker_died_gives_the_pages_agent(monkeypatch):
     for _ in range(3):  # past the warm-up: the networks have learned
         at.button(key="ddpg.step").click().run()
     run = at.session_state["live_trainer.ddpg"]
-    os.kill(run._remote.worker.process.pid, signal.SIGKILL)
+    remote = run._remote
+    os.kill(remote.worker.process.pid, signal.SIGKILL)
     time.sleep(0.5)
     at.run()  # the page finds the worker gone
     assert any("Press Reset" in e.value for e in at.error)
+    assert remote.closed  # its place in the caps is free again
     data = made[-1]()
     restored = trainer_from_checkpoint(load_checkpoint(data))
     assert restored.steps == 0 and len(data) > 10_000
@@ -355,6 +385,7 @@ def test_the_pool_holds_at_most_its_caps_and_says_which(monkeypatch):
 
 def test_a_full_server_is_a_message_on_the_page_and_train_works_once_there_is_room(monkeypatch):
     gc.collect()  # earlier tests' pages close their runs now, not during this test
+    pool.default_pool().close_pending()
     monkeypatch.setenv("DDPG_LAB_MAX_RUNS", str(pool.default_pool().owned() + 1))
     other = pool.default_pool().open(snapshot.job(QLEARN), get_algo("qlearning").config(),
                                      snapshot.job_snapshot, owner="a classmate")  # fmt: skip
@@ -415,6 +446,8 @@ def test_strings_from_a_file_are_shown_as_text(payload):
     (error,) = at.error
     assert "Session expired" in error.value and "evil" in error.value
     assert _unescaped_marks(error.value) == [], error.value
+    read = error.value.replace("\\", "")  # Streamlit makes links of bare addresses too
+    assert not re.search(r"https?://|www\.|\w@\w", read, re.IGNORECASE), read
 
 
 # ------------------------------------------------------------------ 11. smaller
@@ -440,6 +473,7 @@ def test_train_stops_at_the_servers_step_cap_and_the_page_says_so(monkeypatch):
     at.run()
     assert run.trainer.steps == 300
     assert any("Training stopped at 300 env steps" in c.value for c in at.caption)
+    assert at.button(key="ddpg.train").disabled and at.button(key="ddpg.step").disabled
 
 
 # ------------------------------------------------------------------- 12. TD3's Step

@@ -36,7 +36,8 @@ import streamlit as st
 from streamlit.delta_generator import DeltaGenerator
 from streamlit.runtime.scriptrunner import get_script_run_ctx
 
-from ddpg_core.ui.markup import code, cut, plain
+from ddpg_core.config import shorten
+from ddpg_core.ui.markup import code, plain
 
 SHOWN_CHARS = 40  # a value longer than this is cut in the notice
 
@@ -152,7 +153,7 @@ def link_options(
         chosen = list(dict.fromkeys(n.strip() for n in raw.split(",") if n.strip()))
         wrong = [n for n in chosen if n not in options]
         if wrong:
-            raise ValueError(f"{cut(wrong[0], SHOWN_CHARS)} is not one of the choices")
+            raise ValueError(f"{shorten(wrong[0], SHOWN_CHARS)} is not one of the choices")
         if len(chosen) > most:
             raise ValueError(f"more than {most}")
         return chosen
@@ -248,7 +249,7 @@ def _notice(problems: list[str]) -> str:
 
 
 def _shown(name: str, raw: str) -> str:
-    return code(f"{cut(name, SHOWN_CHARS)}={cut(raw, SHOWN_CHARS)}")
+    return code(f"{shorten(name, SHOWN_CHARS)}={shorten(raw, SHOWN_CHARS)}")
 
 
 def _same(raw: str, text: str) -> bool:

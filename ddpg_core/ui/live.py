@@ -170,7 +170,8 @@ def _connected() -> Connected:
 
 # ------------------------------------------------------------------ buttons
 def _buttons(run: LiveRun, build: Build, step_size: int) -> tuple[Button, ...]:
-    stuck = run.trainer is None or run.trainer.diverged or not run.alive
+    stuck = (run.trainer is None or run.trainer.diverged or not run.alive
+             or run.trainer.steps >= snapshot.MAX_STEPS)  # fmt: skip
     return (
         Button("Train", "train", "play_arrow",
                "Train continuously, redrawing the charts as it goes (up to "

@@ -171,14 +171,13 @@ class LiveRun:
         if not self._opened("Could not train"):
             return
         self._call("Could not train", "apply", snapshot.set_steps, steps)
-        stopped = (
-            self.guard("Could not train", self._remote.start_and_wait) if self._remote else None
-        )
+        if self.error or self._remote is None:
+            return
+        stopped = self.guard("Could not train", self._remote.start_and_wait)
         if stopped is None:
             return
-        try:
-            self.guard("Training stopped", lambda: stopped.result(STEP_WAIT_S))
-        except TimeoutError:  # a class so busy that the steps took their turns for minutes
+        self.guard("Training stopped", partial(stopped.result, STEP_WAIT_S))
+        if not stopped.done():  # a class so busy that the steps took their turns for minutes
             self.pause()
             self.error = (
                 f"The class's trainers are busy: your {steps:,} steps did not finish within "
@@ -208,7 +207,7 @@ class LiveRun:
             return
         self.config = config
         if self._remote is None:
-            if self._trainer is not None:
+            if self._trainer is not None and self.mirror.reconfigure is not None:
                 self.mirror.reconfigure(self._trainer, config)
             return
         self._call("Could not apply that setting", "apply", snapshot.configure, config)
@@ -227,20 +226,19 @@ class LiveRun:
         """The trainer's checkpoint file: from its worker (optimiser state included), or,
         once that worker has gone or before there was one, from the page's replica (its
         networks as last drawn, with a fresh optimiser)."""
-        if self._remote is not None:
-            with contextlib.suppress(WorkerGoneError):
-                return self._remote.call("apply", snapshot.checkpoint_file)
-        return checkpoint_bytes(self._trainer) if self._trainer is not None else b""
+        remote = self._remote
+        if remote is not None:
+            with contextlib.suppress(WorkerGoneError, TimeoutError):
+                return remote.call("apply", snapshot.checkpoint_file)
+        with self._lock:
+            return checkpoint_bytes(self._trainer) if self._trainer is not None else b""
 
     def guard(self, what: str, action: Callable[[], Any]) -> Any:
-        """``action()``; on any exception but TimeoutError (raised) keep its message in
-        ``error``, pause, return None."""
+        """``action()``; on any exception keep its message in ``error``, pause, return None."""
         try:
             return action()
         except WorkerGoneError as gone:  # the replica stays on the page; Reset builds anew
             self._lost(gone)
-        except TimeoutError:
-            raise
         except Exception as err:  # the page boundary: a learner sees a message, not a traceback
             _LOG.exception("%s", what)
             self.error, self.running = f"{what}: {_why(err)}", False
@@ -261,6 +259,8 @@ class LiveRun:
         return None
 
     def _lost(self, gone: WorkerGoneError) -> None:
+        if self._remote is not None:
+            self._remote.close()  # its place in the caps is free again
         self._remote, self._gone = None, True
         self.running, self.error = False, f"Training stopped: {gone}"
 
@@ -271,8 +271,8 @@ class LiveRun:
                 build, remote = self.mirror.job(self._build), self.mirror.remote
                 opened = partial(default_pool().open, build, self.config, remote, self.owner)
                 self._remote = self.guard(what, opened)
-                if self._remote is not None:
-                    weakref.finalize(self, self._remote.close)
+                if self._remote is not None:  # closed when this run is collected, safely
+                    weakref.finalize(self, self._remote.pool.close_later, self._remote)
                     self._synced_at = time.monotonic()
             return self._remote is not None
 

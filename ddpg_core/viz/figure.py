@@ -2,7 +2,14 @@
 
 from __future__ import annotations
 
+import pandas  # noqa: F401 - before any figure: see below
 import plotly.graph_objects as go
+
+# Plotly imports pandas lazily, at the first figure it serialises, by looking in sys.modules
+# first: when several learners' first charts are drawn at once, one session's thread found
+# pandas half imported by another's and failed ("partially initialized module 'pandas' has
+# no attribute 'Series'"; bench/hostile.py server, 4 learners opening /ddpg together).
+# Importing it here, when the lessons import viz, takes Python's import lock instead.
 
 # The axis titles of the states, actions and values the charts plot, written once.
 AXES = {
