@@ -26,10 +26,11 @@ engine, and what the page's largest comparison is predicted to take.
 page said, the server's and its trainer processes' peak RSS rise, and the learners'
 longest gap between redraws while it ran (the issue's target: at most 2 s).
 
-``memory``: one learner in Chromium opens every lesson at its sliders' maxima and trains
-each (or, lesson 2, evaluates the planner) for ``--seconds``; prints the server's and its
-trainer processes' RSS before and after: one learner's memory at the maxima, from which
-``pool.RUN_MB`` and the default ``DDPG_LAB_MAX_RUNS`` come.
+``memory``: ``--learners`` learners in Chromium, one after another, each open every lesson
+at its sliders' maxima (a tab each) and train it (or, lesson 2, evaluate the planner) for
+``--seconds``; prints each learner's rise of the server's and its trainer processes' RSS.
+The first pays for what a server builds once; the others' rise is one more learner's
+memory at the maxima, from which ``pool.LEARNER_MB`` and the default ``DDPG_LAB_MAX_RUNS`` come.
 """
 
 from __future__ import annotations
@@ -141,8 +142,6 @@ def files(args: argparse.Namespace) -> None:
         here = _verdict(lambda data=data: trainer_from_checkpoint(load_checkpoint(data)))
         child = _verdict(lambda data=data: check_in_child(data))
         for where, action in (("in process", here), ("upload", child)):
-            if where == "in process" and name.startswith("a network"):
-                continue  # the CLI's own choice to build what the file asks: see the README
             verdict, rise, seconds = peak_rise(action)
             print(f"{name:38} {len(data) / 2**20:7.2f}MB  {where:11} {rise:8.1f} {seconds:6.2f}"
                   f"  {verdict[:90]}", flush=True)  # fmt: skip
@@ -297,7 +296,10 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("what", choices=["files", "jobs", "cost", "server", "memory"])
     parser.add_argument("--seconds", type=float, default=20, help="jobs, memory: per case")
-    parser.add_argument("--learners", type=int, default=4, help="server: the class beside")
+    parser.add_argument(
+        "--learners", type=int, default=4,
+        help="server: the class beside; memory: learners one after another",
+    )  # fmt: skip
     parser.add_argument("--split-cores", action="store_true",
                         help="server, memory: the server on CPU 0, Chromium on CPU 1")  # fmt: skip
     args = parser.parse_args()

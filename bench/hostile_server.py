@@ -208,32 +208,40 @@ def run_cases(args: argparse.Namespace, files: dict[str, bytes]) -> None:
 
 
 def every_lesson_at_maxima(args: argparse.Namespace) -> None:
+    """``--learners`` learners, one after another, each opening every lesson at its maxima
+    (a tab per lesson); each learner's own rise. The first also pays for what a server
+    builds once (the trainer processes' interpreters, MuJoCo's renderer): the later ones'
+    rises are what one more learner costs."""
     server_cpus, browser_cpus = ({0}, {1}) if args.split_cores else (None, None)
     log = Path(tempfile.gettempdir()) / "hostile_memory.log"
     with running_app(log, cpus=server_cpus) as app, learner_browser(browser_cpus) as browser:
         visit_home(browser, app.url)
         memory = Memory(app.pid)
         time.sleep(2)
-        server0, workers0, _ = memory.now()
-        print(f"before: server {server0:.0f} MB, trainer processes {workers0:.0f} MB")
-        for path, press in MAXIMA.items():
-            page = browser.new_page()
-            _open(page, app.url, path)
-            if press == "Train":
-                page.get_by_role("button", name="Train", exact=True).click()
-                page.wait_for_timeout(1000 * args.seconds)
-                page.get_by_role("button", name="Pause", exact=True).click()
-            elif press == "Evaluate":
-                page.get_by_role("button", name="Evaluate the planner on the 5 starts").click()
-                page.get_by_text("Mean return over", exact=False).wait_for(timeout=300_000)
-            _idle(page)
-            server, workers, _ = memory.now()
-            print(
-                f"{path.split('?')[0]:28} server {server:6.0f} MB ({server - server0:+5.0f}), "
-                f"trainer processes {workers:6.0f} MB ({workers - workers0:+5.0f})",
-                flush=True,
-            )
-        server, workers, _ = memory.now()
-        print(f"one learner at every lesson's maxima: {server - server0:.0f} MB in the server "
-              f"and {workers - workers0:.0f} MB in its trainer processes "
-              f"({server - server0 + workers - workers0:.0f} MB in all)")  # fmt: skip
+        for learner in range(1, args.learners + 1):
+            server0, workers0, _ = memory.now()
+            print(f"learner {learner}: before, server {server0:.0f} MB, trainer processes "
+                  f"{workers0:.0f} MB")  # fmt: skip
+            for path, press in MAXIMA.items():
+                _visit(browser, app.url, path, press, args.seconds)
+                server, workers, _ = memory.now()
+                print(f"  {path.split('?')[0]:28} server {server - server0:+5.0f} MB, trainer "
+                      f"processes {workers - workers0:+5.0f} MB", flush=True)  # fmt: skip
+            rise = server - server0, workers - workers0
+            print(f"learner {learner} at every lesson's maxima: {rise[0]:.0f} MB in the server "
+                  f"and {rise[1]:.0f} MB in its trainer processes ({sum(rise):.0f} MB in all)",
+                  flush=True)  # fmt: skip
+
+
+def _visit(browser, url: str, path: str, press: str | None, seconds: float) -> None:
+    """A new tab on ``path``: Train for ``seconds`` then Pause, or Evaluate the planner."""
+    page = browser.new_page()
+    _open(page, url, path)
+    if press == "Train":
+        page.get_by_role("button", name="Train", exact=True).click()
+        page.wait_for_timeout(1000 * seconds)
+        page.get_by_role("button", name="Pause", exact=True).click()
+    elif press == "Evaluate":
+        page.get_by_role("button", name="Evaluate the planner on the 5 starts").click()
+        page.get_by_text("Mean return over", exact=False).wait_for(timeout=300_000)
+    _idle(page)

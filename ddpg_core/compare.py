@@ -115,9 +115,8 @@ def learner_limits(spec: ComparisonSpec) -> None:
     (the Compare lesson's check; the command line has none)."""
     configs = [variant(text, spec.env_id).config for text in spec.variants]
     check_comparison(
-        [c for c in configs for _ in range(spec.seeds)], spec.env_id, spec.eval_episodes,
-        "this comparison",
-    )  # fmt: skip
+        [c for c in configs for _ in range(spec.seeds)], spec.env_id, spec.eval_episodes
+    )
 
 
 class Comparison:

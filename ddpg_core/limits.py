@@ -76,28 +76,29 @@ def eval_seconds(config: DDPGConfig, env_id: str, episodes: int) -> float:
     return steps * episodes * (GAMMA_ENV + forward)
 
 
-def check_comparison(configs: Sequence[DDPGConfig], env_id: str, episodes: int, what: str) -> None:
+def check_comparison(configs: Sequence[DDPGConfig], env_id: str, episodes: int) -> None:
     """Raise LimitError, naming the limit and what to change, unless every agent of
-    ``configs`` (one per agent: variants × seeds) fits a learner's share of a trainer."""
+    ``configs`` (one per agent: variants × seeds) fits a learner's share of a trainer. The
+    message reads after "This comparison cannot run on the class server: "."""
     wide = max(max(c.hidden_sizes) for c in configs)
     if wide > MAX_UNITS:
         raise LimitError(
-            f"{what} has layers of {wide:,} units; on the class server a network has at most "
-            f"{MAX_UNITS:,} units per layer"
+            f"its networks have layers of {wide:,} units, and a learner's network has at most "
+            f"{MAX_UNITS:,} units per layer (hidden_sizes=256-256, say)"
         )
     step = step_seconds(configs, env_id)
     if step > STEP_S:
         raise LimitError(
-            f"{what} would take about {step:.2g} s of a trainer per env step (all "
-            f"{len(configs)} agents), and the class server allows a learner {STEP_S:g} s, so "
-            "that everyone's turn stays responsive: use fewer seeds or variants, smaller "
-            "minibatches, fewer updates per step or smaller networks"
+            f"it would take about {step:.2g} s of a trainer per env step (all {len(configs)} "
+            f"agents), and a learner may use {STEP_S:g} s, so that everyone's turn stays "
+            "responsive: use fewer seeds or variants, smaller minibatches, fewer updates per "
+            "step or smaller networks"
         )
     slowest = max(eval_seconds(c, env_id, episodes) for c in configs)
     if slowest > EVAL_S:
         raise LimitError(
-            f"one evaluation in {what} would take about {slowest:.2g} s, and the class server "
-            f"allows {EVAL_S:g} s: use smaller networks"
+            f"one agent's evaluation would take about {slowest:.2g} s, and a learner may use "
+            f"{EVAL_S:g} s: use smaller networks"
         )
 
 

@@ -34,8 +34,8 @@ chunk (``CHUNK_S``), and again. A worker is one core, so one run trains at a tim
   browser put to sleep) keeps its place but is passed over until its page syncs again.
 
 **Limits.** The pool holds at most ``max_runs()`` runs that learners opened
-(``DDPG_LAB_MAX_RUNS``; by default what half of this machine's memory holds at the
-lessons' largest settings, ``RUN_MB``) and ``max_runs_per_session()`` per learner
+(``DDPG_LAB_MAX_RUNS``; by default what half of this machine's memory holds, at
+``LEARNER_MB`` a learner) and ``max_runs_per_session()`` per learner
 (``DDPG_LAB_MAX_RUNS_PER_SESSION``); beyond them ``open`` raises ``ServerFullError``, whose
 message a page shows. The server's own jobs (guided experiments: every learner shares
 their runs) have no owner and no cap.
@@ -81,8 +81,11 @@ CALL_TIMEOUT_S = 30.0  # a call answered at once that gets no answer in this lon
 PING_S = 1.0  # how often the watchdog pings a worker that has runs
 WATCHDOG_S = float(os.environ.get("DDPG_LAB_WATCHDOG_S") or 5.0)  # unanswered this long: killed
 HANG = 6  # ... unless it had no CPU meanwhile (a busy machine): then at HANG x WATCHDOG_S
-RUN_MB = 100  # a live run's memory at the lessons' largest settings (BENCHMARKS.md, "hostile")
-RUNS_PER_SESSION = 8  # one per lesson with a live trainer, and Compare: more than a learner uses
+RUNS_PER_SESSION = 8  # a lesson's live trainer each, Compare and lesson 2's planner
+# What one learner who opened every lesson at its largest settings holds, server and
+# trainer processes together: 124-162 MB measured after 20 s of training on each
+# (bench/hostile.py memory; BENCHMARKS.md, "Safe to host"), with room for buffers that fill.
+LEARNER_MB = 250
 
 ENDED = (
     "the trainer's worker process ended, and the agent with it. Press Reset to start "
@@ -138,11 +141,12 @@ def pool_size() -> int:
 
 
 def max_runs() -> int:
-    """Runs learners may hold at once: ``DDPG_LAB_MAX_RUNS``, else half the machine's
-    memory over ``RUN_MB``."""
+    """Runs learners may hold at once: ``DDPG_LAB_MAX_RUNS``, else as many as learners at
+    ``LEARNER_MB`` each, holding ``RUNS_PER_SESSION`` runs, fit in half the machine's memory
+    (on this repository's 24 GiB machine: 48 learners, 384 runs)."""
     with open("/proc/meminfo") as f:
         total_mb = int(f.readline().split()[1]) // 1024  # "MemTotal: N kB"
-    return _env_int("DDPG_LAB_MAX_RUNS", total_mb // 2 // RUN_MB)
+    return _env_int("DDPG_LAB_MAX_RUNS", total_mb // 2 // LEARNER_MB * RUNS_PER_SESSION)
 
 
 def max_runs_per_session() -> int:
@@ -248,11 +252,20 @@ class Pool:
                 "allows (DDPG_LAB_MAX_RUNS). Try again when a classmate has finished"
             )
 
-    def _least_busy(self) -> _Worker:
+    def start(self) -> None:
+        """Start the worker processes not running yet (without waiting for them): a page that
+        may train soon calls it, so that its first Train finds them ready, not importing."""
+        with self._lock:
+            self._started()
+
+    def _started(self) -> list[_Worker]:
         for i, worker in enumerate(self._workers):
             if worker is None or not worker.alive:
                 self._workers[i] = _Worker(self.slice_s)
-        return min(self._workers, key=lambda w: (w.late() > PING_S, w.load, w.runs))
+        return self._workers
+
+    def _least_busy(self) -> _Worker:
+        return min(self._started(), key=lambda w: (w.late() > PING_S, w.load, w.runs))
 
     def close_later(self, run: RemoteRun) -> None:
         """Close ``run`` from the watchdog's thread: for a finalizer, which may run inside
@@ -473,11 +486,15 @@ def serve(conn: Connection, slice_s: float = SLICE_S) -> None:
     It runs at a lower priority (``NICE``) than the web server, so that with every core
     training, the pages' drawing and the learners' clicks still get the CPU first.
     """
+    import torch  # here, not at the top: importing the pool needs no torch
+
     import ddpg_core.trainer  # noqa: F401 - what builds need, before the watchdog looks
-    from ddpg_core.nets import set_torch_threads  # here: importing the pool needs no torch
+    from ddpg_core.nets import set_torch_threads
 
     os.nice(NICE)
     set_torch_threads(1)
+    # A process's first optimiser imports torch._dynamo (about 1 s here): not in a job's turn.
+    torch.optim.Adam([torch.nn.Parameter(torch.zeros(1))], fused=True)
     try:
         conn.send_bytes(pickle.dumps((_READY, True, None, 0)))
         _Server(conn, slice_s).loop()

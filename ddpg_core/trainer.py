@@ -177,13 +177,10 @@ class Trainer:
             self.agent.configure(config)
             self.config = config
 
-    def step(self, steps: int) -> int:
-        """The Step button: ``steps`` env steps, the last one's update recorded."""
-        return self.run(steps=steps, record_last=True)
-
     def on_pause(self) -> None:
-        """The Pause button, with ``look_inside``: once learning has begun, one more env
-        step whose update is recorded, so a paused run shows its last update's numbers."""
+        """At a pause (``snapshot.TrainerJob.pause``), with ``look_inside``: once learning has
+        begun, one more env step whose update is recorded, so a paused run shows its last
+        update's numbers."""
         learning = self.steps >= self.config.learning_starts and not self.diverged
         if self.timeline is not None and learning and can_trace(self.agent):
             self.run(steps=1, record_last=True)

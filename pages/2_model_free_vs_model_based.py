@@ -309,7 +309,8 @@ if st.button(
     "Evaluate the planner on the 5 starts",
     key="mb.evaluate",
     icon=":material/rule:",
-    help="Five full episodes of planning: a few seconds with the default settings.",
+    help="Five full episodes of planning, in one of the server's trainer processes (taking "
+    "turns with the class's agents): a few seconds with the default settings.",
 ):
     evaluate_mpc()
 mpc_eval: StartsResult | None = st.session_state.get("mb.eval")

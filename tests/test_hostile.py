@@ -195,6 +195,7 @@ def test_a_compare_link_beyond_a_learners_limits_is_refused_on_the_page():
     wide = _compare_page({"custom": issue, "seeds": "10", "steps": "20000"})
     heavy = _compare_page({"custom": "batch_size=2048,updates_per_step=16,hidden_sizes=1024"})
     cases = ((wide, "at most 1,024 units per layer"), (heavy, "s of a trainer per env step"))
+    assert wide.error[0].value.startswith("This comparison cannot run on the class server: its")
     for at, says in cases:
         assert not at.exception
         assert [e.value for e in at.error if says in e.value], [e.value for e in at.error]
@@ -484,7 +485,7 @@ def test_td3_steps_on_both_parities_of_its_delayed_actor(look_inside):
                       look_inside=look_inside)  # fmt: skip
     parities = set()
     for steps in (11, 1, 1, 1):  # the last update of each is an actor's turn, then not
-        trainer.step(steps)
+        trainer.run(steps=steps, record_last=True)
         parities.add(trainer.agent.critic_updates % 2)
         trainer.on_pause()
     assert parities == {0, 1} and trainer.last_update is None  # TD3 has no update view

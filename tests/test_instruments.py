@@ -85,7 +85,7 @@ def test_recording_an_update_does_not_change_the_run():
     plain, recorded = _trainer("ddpg", 600), _trainer("ddpg", 600, look_inside=True)
     plain.run(steps=300)
     for _ in range(3):
-        recorded.step(100)
+        recorded.run(steps=100, record_last=True)
     assert recorded.last_update.step == 900 and recorded.last_update.update == recorded.updates
     assert _history(plain) == _history(recorded)
     assert _same(plain.agent.act_batch(plain.obs[None]), recorded.agent.act_batch(plain.obs[None]))
@@ -116,7 +116,7 @@ def test_a_dqn_update_record_holds_its_target_loss_and_greedy_actions(changes):
 
 def test_a_dqn_record_says_when_its_update_copied_the_target():
     trainer = _trainer("dqn", 1_000, target_update_every=10)  # the warm-up ends at 1,000
-    records = [trainer.step(1) and trainer.last_update for _ in range(10)]
+    records = [trainer.run(steps=1, record_last=True) and trainer.last_update for _ in range(10)]
     copied = [r.totals["copied"] for r in records]
     assert copied == [0.0] * 9 + [1.0]  # the 10th exploring step copies theta into theta^-
     assert records[-1].totals["target_distance_after"] == 0.0
@@ -126,7 +126,7 @@ def test_a_dqn_record_says_when_its_update_copied_the_target():
 def test_with_batch_norm_the_record_reads_mu_in_evaluation_mode_and_changes_nothing():
     plain, recorded = _trainer("ddpg", 600, batch_norm=True), _trainer("ddpg", 600, batch_norm=True)
     before = copy.deepcopy(recorded.agent)
-    recorded.step(1)
+    recorded.run(steps=1, record_last=True)
     plain.run(steps=1)
     batch_obs = torch.as_tensor(recorded.last_update.rows["obs"])
     with torch.no_grad():
@@ -139,7 +139,7 @@ def test_with_batch_norm_the_record_reads_mu_in_evaluation_mode_and_changes_noth
 
 def test_with_several_updates_per_step_the_last_one_is_recorded():
     trainer = _trainer("ddpg", 600, updates_per_step=3)
-    trainer.step(2)
+    trainer.run(steps=2, record_last=True)
     assert trainer.last_update.update == trainer.updates == 3 * 102
 
 
@@ -232,7 +232,7 @@ def test_a_replica_gets_the_timeline_and_the_last_update():
     build = recipe("ddpg", "Pendulum-v1", seed=2, eval_every=200, look_inside=True)
     trainer, replica = build(config), build(config)
     for _ in range(4):
-        trainer.step(300)
+        trainer.run(steps=300, record_last=True)
         apply(replica, pickle.loads(pickle.dumps(snapshot(trainer, mark(replica)))))
     assert replica.timeline.steps == trainer.timeline.steps == list(range(200, 1201, 200))
     assert replica.last_update.update == trainer.updates

@@ -107,6 +107,7 @@ class LiveRun:
         self._synced_at = 0.0
         self._lock = threading.RLock()  # the replica: one drawing or sync at a time
         _RUNS.add(self)
+        default_pool().start()  # its worker is ready by the first Train (a fresh one imports)
 
     @property
     def trainer(self) -> Trainer | None:
