@@ -231,6 +231,7 @@ class Pool:
         """End every worker (their jobs with them) and the watchdog."""
         self._closing.set()
         for worker in self.workers():
+            worker.closing = True
             worker.process.terminate()
             worker.process.wait(timeout=10)
 
@@ -358,6 +359,7 @@ class _Worker:
         self._pending: dict[int, Future] = {}
         self._prompt: dict[int, float] = {}  # calls to answer at once: when each was sent
         self._stuck = False
+        self.closing = False  # ended on purpose (``Pool.close``): its end is no news
         self._cpu_mark: tuple[int, float] | None = None  # (oldest late call, its CPU then)
         self._ids = itertools.count()
         self._lock = threading.Lock()  # the state above; never held while the pipe blocks
@@ -455,7 +457,8 @@ class _Worker:
         with contextlib.suppress(OSError):
             self.conn.close()
         self.process.kill()  # if it still runs: nothing can reach it any more
-        _LOG.warning("trainer worker %s ended (%s)", self.process.pid, self.process.wait())
+        level = logging.INFO if self.closing else logging.WARNING
+        _LOG.log(level, "trainer worker %s ended (%s)", self.process.pid, self.process.wait())
         for future in pending.values():
             future.set_exception(self._gone())
 
