@@ -39,6 +39,7 @@ from ddpg_core.agents import get_algo
 from ddpg_core.agents.ddpg import DDPGAgent
 from ddpg_core.batched import BatchedDDPG, BatchedLearner
 from ddpg_core.compare import Comparison, ComparisonSpec
+from ddpg_core.evaluation import solve_threshold
 from ddpg_core.nets import set_torch_threads
 from ddpg_core.trainer import Trainer
 
@@ -65,8 +66,7 @@ def rss_mb() -> float:
 
 def page_default() -> None:
     trainer, began = Trainer("ddpg", get_algo("ddpg").config(), ENV, 0), time.perf_counter()
-    while trainer.solved_eval() is None and trainer.steps < 6_000:
-        trainer.run(steps=500)
+    trainer.train(6_000, until_return=solve_threshold(ENV))
     solve = time.perf_counter() - began
     solved = trainer.solved_eval()
     print(f"one DDPG run, seed 0: solved at step {solved['step'] if solved else None} "

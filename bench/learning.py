@@ -96,7 +96,7 @@ def run(task: Task, seed: int, steps: int, peer: bool = False) -> dict:
         wall_s, status = time.perf_counter() - start, "done"
     else:
         trainer = Trainer(task.algo, config, task.env_id, seed, eval_every=task.eval_every)
-        trainer.run(steps=steps)
+        trainer.train(steps)
         evals, wall_s = trainer.history.evals, trainer.wall_s
         status = "diverged" if trainer.diverged else "done"
     returns = [e["return_mean"] for e in evals]

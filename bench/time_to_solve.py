@@ -39,11 +39,9 @@ def ours(seed: int, max_steps: int, changes: dict) -> tuple[int | None, float]:
     trainer = Trainer(
         "ddpg", config, ENV_ID, seed, eval_every=EVAL_EVERY, eval_episodes=EVAL_EPISODES
     )
-    while trainer.steps < max_steps:
-        trainer.run(steps=EVAL_EVERY)
-        if trainer.history.evals[-1]["return_mean"] >= THRESHOLD:
-            return trainer.steps, trainer.history.evals[-1]["wall_s"]
-    return None, trainer.wall_s
+    trainer.train(max_steps, until_return=THRESHOLD)
+    solved = trainer.solved_eval()
+    return (solved["step"], solved["wall_s"]) if solved else (None, trainer.wall_s)
 
 
 def peer(seed: int, max_steps: int = 20_000) -> tuple[int | None, float]:

@@ -40,12 +40,12 @@ import math
 import time
 from dataclasses import dataclass
 
-import gymnasium as gym
 import numpy as np
 import torch
 
 from ddpg_core.agents.ddpg import DDPGAgent, DDPGConfig
-from ddpg_core.buffers import Batch
+from ddpg_core.buffers import Batch, ReplayRings
+from ddpg_core.divergence import problems, q_limit
 from ddpg_core.envs import make_env
 from ddpg_core.evaluation import evaluate
 from ddpg_core.nets import descend, frozen
@@ -183,8 +183,12 @@ class BatchedLearner:
                 t.lerp_(o, w.view(-1, *[1] * (t.dim() - 1)))
 
     def _blend(self, config: DDPGConfig) -> float:
+        """``DDPGAgent.update_targets``' rule as agent k's weight w (the lesson shows that
+        method beside its equation, so it keeps its two branches; ``test_batched`` checks
+        every target mode against it): tau; with C, 1 on every C-th update and 0 otherwise;
+        without target networks 1, since the next target is computed from the online ones."""
         if not config.target_networks:
-            return 1.0  # the next target is computed from the online networks
+            return 1.0
         if config.target_copy_every:
             return float(self.updates % config.target_copy_every == 0)
         return config.tau
@@ -222,6 +226,7 @@ class AgentRun:
     seed: int
     evals: list[dict]
     diverged_at: int | None = None
+    reason: str = ""  # why it diverged (``divergence.problem``)
 
 
 class BatchedDDPG:
@@ -245,13 +250,15 @@ class BatchedDDPG:
         self.learner = BatchedLearner(agents)
         self.noise = [a.noise for a in agents]
         self.low, self.high, self.half_range = agents[0].low, agents[0].high, agents[0].half_range
-        self.replay = _Rings(configs, obs_space, act_space, [int(s[2]) for s in streams],
+        self.replay = ReplayRings(configs, obs_space, act_space, [int(s[2]) for s in streams],
                              max_steps)  # fmt: skip
         for env, s in zip(self.envs, streams, strict=True):
             env.action_space.seed(int(s[3]))
         self.obs = np.stack([env.reset(seed=int(s[1]))[0]
                              for env, s in zip(self.envs, streams, strict=True)])  # fmt: skip
         self.runs = [AgentRun(c, s, []) for c, s in zip(configs, seeds, strict=True)]
+        self.gammas = np.array([c.gamma for c in configs])
+        self.max_abs_reward = np.ones(len(configs))  # each agent's largest |r| (the Trainer's)
         self.config, self.steps, self.wall_s = configs[0], 0, 0.0
         self._to_evaluate: list[int] = []  # agents whose evaluation at ``steps`` is still due
         self._eval_wall_s = 0.0  # the training time their evaluation rows record
@@ -294,6 +301,7 @@ class BatchedDDPG:
         for k, (env, action) in enumerate(zip(self.envs, actions, strict=True)):
             next_obs, reward, terminated, truncated, _ = env.step(action)
             self.replay.add(k, self.obs[k], action, reward, next_obs, terminated)
+            self.max_abs_reward[k] = max(self.max_abs_reward[k], abs(reward))
             if terminated or truncated:
                 next_obs, _ = env.reset()
                 self.noise[k].reset()
@@ -313,52 +321,12 @@ class BatchedDDPG:
 
     def _learn(self) -> None:
         stats = self.learner.update(self.replay.sample(self.config.batch_size))
-        for k in np.flatnonzero(~torch.isfinite(stats["critic_loss"] + stats["actor_loss"])):
+        limits = q_limit(self.max_abs_reward, self.gammas)
+        for k, why in problems(stats, limits, self.steps).items():
             if self.runs[k].diverged_at is None:
-                self.runs[k].diverged_at = self.steps
+                self.runs[k].diverged_at, self.runs[k].reason = self.steps, why
 
     def _evaluate(self, k: int) -> None:
         run = self.runs[k]
         row = evaluate(_OneAgent(self.learner, k), self.eval_envs[k], run.config.gamma, self.steps)
         run.evals.append(row | {"wall_s": self._eval_wall_s})
-
-
-class _Rings:
-    """K replay rings in one array with a leading K; agent k's ring holds capacity[k]."""
-
-    def __init__(self, configs: list[DDPGConfig], obs_space: gym.Space, act_space: gym.Space,
-                 seeds: list[int], max_steps: int | None) -> None:  # fmt: skip
-        self.capacity = np.array([c.buffer_size if c.replay else 1 for c in configs])
-        self.replayed = np.array([c.replay for c in configs])
-        room = int(self.capacity.max())
-        room = room if max_steps is None else min(room, max_steps)  # never more than it will hold
-        k, od, ad = len(configs), obs_space.shape[0], act_space.shape[0]
-        self.obs = np.zeros((k, room, od), np.float32)
-        self.next_obs = np.zeros((k, room, od), np.float32)
-        self.action = np.zeros((k, room, ad), np.float32)
-        self.reward = np.zeros((k, room), np.float32)
-        self.terminated = np.zeros((k, room), np.float32)
-        self.capacity = np.minimum(self.capacity, room)
-        self.pos, self.size = np.zeros(k, np.int64), np.zeros(k, np.int64)
-        self.rngs = [np.random.default_rng(s) for s in seeds]
-
-    def add(self, k: int, obs, action, reward: float, next_obs, terminated: bool) -> None:
-        i = self.pos[k]
-        self.obs[k, i], self.action[k, i], self.reward[k, i] = obs, action, reward
-        self.next_obs[k, i], self.terminated[k, i] = next_obs, terminated
-        self.pos[k] = (i + 1) % self.capacity[k]
-        self.size[k] = min(self.size[k] + 1, self.capacity[k])
-
-    def sample(self, n: int) -> Batch:
-        """Each agent's minibatch: n uniform draws from its ring (as ReplayBuffer.sample),
-        or, without replay, its last transition n times."""
-        idx = np.stack([
-            rng.integers(0, size, size=n) if replayed
-            else np.full(n, (pos - 1) % cap)
-            for rng, size, replayed, pos, cap in zip(
-                self.rngs, self.size, self.replayed, self.pos, self.capacity, strict=True)
-        ])  # fmt: skip
-        rows = np.arange(len(idx))[:, None]
-        fields = (self.obs, self.action, self.reward, self.next_obs, self.terminated)
-        tensors = [torch.from_numpy(f[rows, idx]) for f in fields]
-        return Batch(*tensors, truncated=torch.zeros_like(tensors[2]))

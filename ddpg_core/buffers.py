@@ -13,7 +13,7 @@ only the first stops the Bellman target from bootstrapping.
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import gymnasium as gym
 import numpy as np
@@ -99,3 +99,48 @@ class ReplayBuffer:
             self.truncated,
         )
         return Batch(*(torch.from_numpy(f[idx]) for f in fields))
+
+
+class ReplayRings:
+    """K agents' replay buffers in one array with a leading K (the batched engine's): agent
+    k's ring holds ``capacity[k]`` transitions and samples as a ``ReplayBuffer`` of that
+    capacity with the same seed would (``tests/test_buffers.py`` checks it), so that its
+    minibatches are the single Trainer's. ``truncated`` is not stored (its field is zeros):
+    DDPG's target reads only ``terminated`` and bootstraps through a time limit."""
+
+    def __init__(self, configs: list[Any], obs_space: gym.Space, act_space: gym.Space,
+                 seeds: list[int], max_steps: int | None) -> None:  # fmt: skip
+        self.capacity = np.array([c.buffer_size if c.replay else 1 for c in configs])
+        self.replayed = np.array([c.replay for c in configs])
+        room = int(self.capacity.max())
+        room = room if max_steps is None else min(room, max_steps)  # never more than it will hold
+        k, od, ad = len(configs), obs_space.shape[0], act_space.shape[0]
+        self.obs = np.zeros((k, room, od), np.float32)
+        self.next_obs = np.zeros((k, room, od), np.float32)
+        self.action = np.zeros((k, room, ad), np.float32)
+        self.reward = np.zeros((k, room), np.float32)
+        self.terminated = np.zeros((k, room), np.float32)
+        self.capacity = np.minimum(self.capacity, room)
+        self.pos, self.size = np.zeros(k, np.int64), np.zeros(k, np.int64)
+        self.rngs = [np.random.default_rng(s) for s in seeds]
+
+    def add(self, k: int, obs, action, reward: float, next_obs, terminated: bool) -> None:
+        i = self.pos[k]
+        self.obs[k, i], self.action[k, i], self.reward[k, i] = obs, action, reward
+        self.next_obs[k, i], self.terminated[k, i] = next_obs, terminated
+        self.pos[k] = (i + 1) % self.capacity[k]
+        self.size[k] = min(self.size[k] + 1, self.capacity[k])
+
+    def sample(self, n: int) -> Batch:
+        """Each agent's minibatch: n uniform draws from its ring (as ReplayBuffer.sample),
+        or, without replay, its last transition n times."""
+        idx = np.stack([
+            rng.integers(0, size, size=n) if replayed
+            else np.full(n, (pos - 1) % cap)
+            for rng, size, replayed, pos, cap in zip(
+                self.rngs, self.size, self.replayed, self.pos, self.capacity, strict=True)
+        ])  # fmt: skip
+        rows = np.arange(len(idx))[:, None]
+        fields = (self.obs, self.action, self.reward, self.next_obs, self.terminated)
+        tensors = [torch.from_numpy(f[rows, idx]) for f in fields]
+        return Batch(*tensors, truncated=torch.zeros_like(tensors[2]))

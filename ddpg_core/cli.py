@@ -30,7 +30,8 @@ from ddpg_core.evaluation import run_greedy_episodes
 from ddpg_core.nets import set_torch_threads
 from ddpg_core.trainer import Trainer
 
-CHUNK = 250  # env steps between progress-bar refreshes
+CHUNK = 250  # env steps between progress-bar refreshes of a comparison
+PROGRESS_S = 0.5  # seconds between progress-bar refreshes of a run
 
 
 class UsageError(Exception):
@@ -126,11 +127,9 @@ def train(args: argparse.Namespace) -> int:
     trainer = Trainer(algo.name, config, args.env, args.seed,
                       eval_every=args.eval_every, eval_episodes=args.eval_episodes)  # fmt: skip
     bar = ProgressBar(args.steps) if sys.stderr.isatty() else None
-    while trainer.steps < args.steps and not trainer.diverged:
-        trainer.run(steps=min(CHUNK, args.steps - trainer.steps))
-        if bar:
-            evals = trainer.history.evals
-            bar.show(trainer.steps, f" eval {evals[-1]['return_mean']:8.1f}" if evals else "")
+    while not trainer.train(args.steps, budget_s=PROGRESS_S if bar else None):
+        evals = trainer.history.evals
+        bar.show(trainer.steps, f" eval {evals[-1]['return_mean']:8.1f}" if evals else "")
     if bar:
         bar.close()
     result = run_summary(trainer)

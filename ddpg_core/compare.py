@@ -288,7 +288,7 @@ class _Singles:
         behind = [t for t in self.trainers if t.steps < target and not t.diverged]
         for trainer in behind:
             budget = None if deadline == math.inf else max(0.0, deadline - time.perf_counter())
-            trainer.run(steps=target - trainer.steps, budget_s=budget)  # at least one step
+            trainer.train(target, budget_s=budget)  # at least one step
             if time.perf_counter() >= deadline:
                 break
         return bool(behind)

@@ -2,8 +2,9 @@
 
 ``Trainer.run(steps=...)`` or ``run(budget_s=...)`` does a bounded chunk of
 environment steps (each followed by the agent's updates) and returns, so the
-same object serves the command line (one long chunk), the tests (a few hundred
-steps) and the app (a chunk per screen refresh). Knobs that may change during
+same object serves the tests (a few hundred steps) and the app (a chunk per
+turn of its worker). ``Trainer.train(steps, until_return=...)`` is the one loop
+that trains until a number of steps, a divergence or a solve. Knobs that may change during
 a run are handed over with ``set_config`` and applied when the next chunk
 starts. A run whose losses or value estimates stop being finite numbers (or
 grow far beyond what the rewards allow) is stopped and marked ``diverged``
@@ -30,6 +31,7 @@ from ddpg_core.agents import get_algo
 from ddpg_core.agents.base import Agent, AgentConfig
 from ddpg_core.buffers import ReplayBuffer
 from ddpg_core.config import ConfigError, structural_changes
+from ddpg_core.divergence import problem, q_limit
 from ddpg_core.envs import make_env, physical_state
 from ddpg_core.evaluation import evaluate, first_solved
 from ddpg_core.instruments.timeline import AgentSnapshot, Timeline, online_weights
@@ -165,6 +167,33 @@ class Trainer:
             self._record_update = False
         return done
 
+    def train(
+        self, steps: int, *, until_return: float | None = None, budget_s: float | None = None
+    ) -> bool:
+        """Train until ``steps`` env steps in all, a divergence, or (with ``until_return``) an
+        evaluation whose mean return reaches ``until_return``; with ``budget_s``, return after
+        about that many seconds (one env step at least). Whether the run has finished.
+
+        The one "train until N steps or solved" loop: the command line, the guided
+        experiments, Compare's single agents, the benches and the learning tests call it.
+        Chunks end at each evaluation, so a run stops at the evaluation that reached the line.
+        """
+        deadline = math.inf if budget_s is None else time.perf_counter() + budget_s
+        while not self.finished(steps, until_return):
+            to_eval = self.eval_every - self.steps % self.eval_every
+            left = None if budget_s is None else max(0.0, deadline - time.perf_counter())
+            self.run(steps=min(to_eval, steps - self.steps), budget_s=left)  # one step at least
+            if time.perf_counter() >= deadline:
+                break
+        return self.finished(steps, until_return)
+
+    def finished(self, steps: int, until_return: float | None = None) -> bool:
+        """Whether ``train(steps, until_return=...)`` has nothing left to do."""
+        reached = until_return is not None and any(
+            e["return_mean"] >= until_return for e in self.history.evals
+        )
+        return self.steps >= steps or self.diverged or reached
+
     def _take_pending(self) -> None:
         """Apply the knobs handed over by ``set_config`` since the last chunk."""
         if self._pending is not None:
@@ -281,29 +310,15 @@ class Trainer:
         self.updates += 1
         for key, value in stats.items():
             self._window.setdefault(key, []).append(value)
-        problem = self._divergence(stats)
-        if problem:
-            self._stop(problem)
-        return not problem
+        why = problem(stats, q_limit(self.max_abs_reward, self.config.gamma), self.steps)
+        if why:
+            self._stop(why)
+        return not why
 
-    def _divergence(self, stats: dict[str, float]) -> str | None:
-        """Why the run has diverged, or None. |Q| may not exceed 10x the largest discounted sum."""
-        horizon = 1.0 / max(1.0 - self.config.gamma, 1e-2)
-        q_limit = 10.0 * self.max_abs_reward * horizon
-        for key, value in stats.items():
-            if not math.isfinite(value):
-                return f"{key.replace('_', ' ')} became {value} at step {self.steps}"
-        if abs(stats.get("q_mean", 0.0)) > q_limit:
-            return (
-                f"predicted Q reached {stats['q_mean']:.3g} at step {self.steps}, beyond any return"
-                f" the rewards allow (|Q| <= {q_limit:.3g})"
-            )
-        return None
-
-    def _stop(self, problem: str) -> None:
+    def _stop(self, why: str) -> None:
         self.history.status = "diverged"
         self.history.reason = (
-            f"Training diverged: {problem}. Try smaller learning rates, a smaller τ or γ, "
+            f"Training diverged: {why}. Try smaller learning rates, a smaller τ or γ, "
             "or switching replay and target networks on; then reset."
         )
 

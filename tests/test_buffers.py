@@ -1,10 +1,13 @@
-"""Unit tests: the replay buffer ring."""
+"""Unit tests: the replay buffer ring, and the batched engine's K rings against it."""
 
+from types import SimpleNamespace
+
+import gymnasium as gym
 import numpy as np
 import pytest
 import torch
 
-from ddpg_core.buffers import Batch, ReplayBuffer
+from ddpg_core.buffers import Batch, ReplayBuffer, ReplayRings
 
 
 def _fill(buffer, n, start=0):
@@ -66,3 +69,25 @@ def test_errors():
         ReplayBuffer(0, 2, 1)
     with pytest.raises(ValueError, match="empty"):
         ReplayBuffer(3, 2, 1).sample(1)
+
+
+def test_k_rings_sample_as_k_replay_buffers_with_the_same_seeds():
+    sizes, seeds = (5, 50, 8), (11, 12, 13)  # agent 0's ring wraps twice, agent 1's never
+    configs = [SimpleNamespace(buffer_size=n, replay=True) for n in sizes]
+    configs.append(SimpleNamespace(buffer_size=100, replay=False))  # learns from its last step
+    space = gym.spaces.Box(-1.0, 1.0, (2,))
+    rings = ReplayRings(configs, space, gym.spaces.Box(-1.0, 1.0, (1,)), [*seeds, 14], None)
+    singles = [ReplayBuffer(n, 2, 1, seed=s) for n, s in zip(sizes, seeds, strict=True)]
+    for i in range(12):
+        transition = (np.full(2, i), np.array([i / 10]), float(i), np.full(2, i + 1), i % 5 == 0)
+        for k in range(4):
+            rings.add(k, *transition)
+        for single in singles:
+            single.add(*transition, False)
+        for _ in range(2):  # draws interleaved with adds, as in training
+            batch = rings.sample(16)
+            for k, single in enumerate(singles):
+                one = single.sample(16)
+                for field in ("obs", "action", "reward", "next_obs", "terminated"):
+                    assert torch.equal(getattr(batch, field)[k], getattr(one, field)), (i, k)
+            assert batch.reward[3].tolist() == [float(i)] * 16

@@ -26,11 +26,8 @@ def steps_to_reach(
     set_torch_threads(1)
     config = get_algo(algo).config(preset, **changes)
     trainer = Trainer(algo, config, env_id, seed, eval_every=eval_every)
-    while trainer.steps < max_steps and not trainer.diverged:
-        trainer.run(steps=eval_every)
-        if trainer.history.evals[-1]["return_mean"] >= threshold:
-            return trainer.steps
-    return None
+    trainer.train(max_steps, until_return=threshold)
+    return next((e["step"] for e in trainer.history.evals if e["return_mean"] >= threshold), None)
 
 
 def test_ddpg_fast_preset_solves_pendulum_within_5000_steps_median_of_5_seeds():

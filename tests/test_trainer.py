@@ -60,6 +60,30 @@ def _numbers(trainer):
     return history
 
 
+def test_train_stops_at_its_steps_and_budget_chunks_change_nothing():
+    whole, sliced = _trainer("ddpg", seed=5), _trainer("ddpg", seed=5)
+    assert whole.train(500) and whole.steps == 500
+    while not sliced.train(500, budget_s=0.01):  # stopped by the clock, resumed, ...
+        assert 0 < sliced.steps < 500
+    assert _numbers(sliced) == _numbers(whole)
+    assert whole.train(500) and whole.steps == 500  # finished: nothing more to do
+
+
+def test_train_stops_at_the_evaluation_that_reached_the_line():
+    trainer = _trainer("ddpg", seed=5)
+    trainer.run(steps=400)
+    line = max(e["return_mean"] for e in trainer.history.evals)  # the best of steps 200, 400
+    fresh = _trainer("ddpg", seed=5)
+    assert fresh.train(10_000, until_return=line)
+    first = next(e["step"] for e in trainer.history.evals if e["return_mean"] >= line)
+    assert fresh.steps == first and fresh.history.evals[-1]["return_mean"] >= line
+
+
+def test_train_stops_at_a_divergence():
+    trainer = _trainer("ddpg", actor_lr=1.0, critic_lr=1.0, tau=1.0, gamma=1.0)
+    assert trainer.train(3_000) and trainer.diverged and trainer.steps < 3_000
+
+
 def test_cart_pole_balance_runs_with_ddpg():
     trainer = _trainer("ddpg", env_id=BALANCE_ID)
     trainer.run(steps=300)

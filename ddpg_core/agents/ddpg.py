@@ -244,13 +244,17 @@ class DDPGAgent(Agent):
         # Algorithm 1: "Update critic by minimizing the loss L = 1/N sum_i (y_i - Q(s_i, a_i))^2".
         critic_loss, q = self.critic_loss(batch, y)
         descend(self.critic_opt, critic_loss)
-        # Algorithm 1: "Update the actor policy using the sampled policy gradient".
-        with frozen(self._critic_params):  # the actor's step must not move the critic
-            actor_loss = self.actor_loss(batch.obs)
-            descend(self.actor_opt, actor_loss)
-        # Algorithm 1: "Update the target networks: theta' <- tau theta + (1 - tau) theta'".
-        if self.config.target_networks:
-            self.update_targets()
+        if self.actor_turn():  # DDPG: every update (TD3 waits for every d-th)
+            # Algorithm 1: "Update the actor policy using the sampled policy gradient".
+            with frozen(self._critic_params):  # the actor's step must not move the critic
+                actor_loss = self.actor_loss(batch.obs)
+                descend(self.actor_opt, actor_loss)
+            # Algorithm 1: "Update the target networks: theta' <- tau theta + (1 - tau) theta'".
+            if self.config.target_networks:
+                self.update_targets()
+        else:  # TD3's turns without an actor step (never DDPG's): its loss as it stands
+            with torch.no_grad():
+                actor_loss = self.actor_loss(batch.obs)
         stats = {"critic_loss": critic_loss, "actor_loss": actor_loss, "q_mean": q.detach().mean()}
         return {name: value.item() for name, value in stats.items()}
 
@@ -282,6 +286,10 @@ class DDPGAgent(Agent):
         rule forms grad_theta mu(s_i) * grad_a Q(s_i, a) at a = mu(s_i).
         """
         return -self.critic(obs, self.actor(obs)).mean()
+
+    def actor_turn(self) -> bool:
+        """Whether this update moves the actor and the targets: in DDPG, every one."""
+        return True
 
     def update_targets(self) -> None:
         """theta^Q' <- tau theta^Q + (1 - tau) theta^Q', and the same for mu'.

@@ -25,10 +25,11 @@ and the target y copies those errors into the values of other states.
    (the paper: sigma~ = 0.2, c = 0.5; here both in units of half the action range).
 
 Everything else is DDPG's: replay, Polyak-averaged targets, Gaussian or OU exploration.
-``critic_target`` (y), ``critic_loss`` (L) and ``update`` are the only learning steps
-that differ (``add_critics`` and ``critic_pairs`` give DDPG the twin to build and
-update beside Q); the comments "TD3 change n" mark where each change happens, and "Algorithm 1"
-comments name the lines of the TD3 paper's pseudocode. Its noise eps comes from a
+DDPG's ``update`` runs the steps in their order; ``critic_target`` (y, changes 1 and 3),
+``critic_loss`` (L, change 1) and ``actor_turn`` (change 2) are the only ones that differ
+(``add_critics`` and ``critic_pairs`` give DDPG the twin to build and update beside Q); the
+comments "TD3 change n" mark where each change happens, and "Algorithm 1" comments name the
+lines of the TD3 paper's pseudocode. Its noise eps comes from a
 generator seeded with the agent, so the same seed gives the same run.
 """
 
@@ -45,7 +46,7 @@ from ddpg_core.agents.ddpg import PRESETS as DDPG_PRESETS
 from ddpg_core.agents.ddpg import DDPGAgent, DDPGConfig
 from ddpg_core.buffers import Batch
 from ddpg_core.config import ConfigError, check_range, knob
-from ddpg_core.nets import Critic, descend, evaluating, frozen
+from ddpg_core.nets import Critic, evaluating
 
 
 @dataclass(frozen=True)
@@ -112,29 +113,13 @@ class TD3Agent(DDPGAgent):
         """(Q_1, Q'_1) and (Q_2, Q'_2): DDPG builds one optimiser and one Polyak step over both."""
         return [*super().critic_pairs(), (self.critic2, self.critic2_targ)]
 
-    def update(self, batch: Batch) -> dict[str, float]:
-        """One critic step; on every d-th, an actor step and the target update too."""
-        # Algorithm 1: "a~ <- mu'(s') + eps, eps ~ clip(N(0, sigma~), -c, c)" and
-        #              "y <- r + gamma min_{j=1,2} Q'_j(s', a~)".
-        y = self.critic_target(batch)
-        # Algorithm 1: "Update critics theta_j <- argmin N^-1 sum (y - Q_j(s, a))^2".
-        critic_loss, q = self.critic_loss(batch, y)
-        descend(self.critic_opt, critic_loss)
+    def actor_turn(self) -> bool:
+        """TD3 change 2, Algorithm 1: "if t mod d then" update the actor (by the
+        deterministic policy gradient, on Q_1 alone) and the targets ("theta'_j <- tau
+        theta_j + (1 - tau) theta'_j, phi' <- tau phi + (1 - tau) phi'"): on every d-th
+        critic update. DDPG's ``update`` asks it after each critic step."""
         self.critic_updates += 1
-        # TD3 change 2, Algorithm 1: "if t mod d then" update the actor and the targets.
-        if self.critic_updates % self.config.policy_delay == 0:
-            with frozen(self._critic_params):
-                # Algorithm 1: "Update phi by the deterministic policy gradient" (on Q_1).
-                actor_loss = self.actor_loss(batch.obs)
-                descend(self.actor_opt, actor_loss)
-            # Algorithm 1: "Update target networks: theta'_j <- tau theta_j + (1 - tau)
-            #               theta'_j, phi' <- tau phi + (1 - tau) phi'".
-            self.update_targets()
-        else:  # the actor waits; its loss is still reported, as it stands now
-            with torch.no_grad():
-                actor_loss = self.actor_loss(batch.obs)
-        stats = {"critic_loss": critic_loss, "actor_loss": actor_loss, "q_mean": q.detach().mean()}
-        return {name: value.item() for name, value in stats.items()}
+        return self.critic_updates % self.config.policy_delay == 0
 
     @torch.no_grad()
     def critic_target(self, batch: Batch) -> torch.Tensor:

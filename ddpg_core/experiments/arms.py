@@ -20,6 +20,7 @@ from functools import partial
 from typing import Any
 
 from ddpg_core.agents import get_algo
+from ddpg_core.evaluation import solve_threshold
 from ddpg_core.experiments import Progress
 from ddpg_core.pool import RemoteRun, default_pool
 from ddpg_core.trainer import Trainer
@@ -74,28 +75,26 @@ _FLIGHTS_LOCK = threading.Lock()  # the web server runs each session's script in
 
 
 class ArmRun:
-    """One (arm, seed) run as a worker's job (``ddpg_core.pool``): it trains in chunks that
-    end at each evaluation, and stops after ``steps``, at divergence, or (with
-    ``stop_when_solved``) at its first solved evaluation; ``result`` is then its SeedRun."""
+    """One (arm, seed) run as a worker's job (``ddpg_core.pool``): ``Trainer.train`` for
+    ``steps``, stopping at a divergence or (with ``stop_when_solved``) at its first solved
+    evaluation; ``result`` is then its SeedRun."""
 
     def __init__(self, arm: Arm, seed: int, steps: int, eval_every: int, eval_episodes: int,
                  stop_when_solved: bool, config: Any) -> None:  # fmt: skip
         self.trainer = Trainer(arm.algo, config, arm.env_id, seed, eval_every=eval_every,
                                eval_episodes=eval_episodes)  # fmt: skip
-        self.steps, self.stop_when_solved = steps, stop_when_solved
+        self.steps = steps
+        self.until_return = solve_threshold(arm.env_id) if stop_when_solved else None
         self.result: SeedRun | None = None
 
     def run(self, budget_s: float) -> int:
         """Train for about ``budget_s`` seconds, up to the next evaluation; 0 once finished."""
         if self.result is not None:
             return 0
-        trainer = self.trainer
-        to_eval = trainer.eval_every - trainer.steps % trainer.eval_every
-        done = trainer.run(steps=min(to_eval, self.steps - trainer.steps), budget_s=budget_s)
-        solved = self.stop_when_solved and trainer.solved_eval() is not None
-        if trainer.steps >= self.steps or trainer.diverged or solved:
+        trainer, before = self.trainer, self.trainer.steps
+        if trainer.train(self.steps, until_return=self.until_return, budget_s=budget_s):
             self.result = _seed_run(trainer)
-        return max(done, 1)
+        return max(trainer.steps - before, 1)
 
     def pause(self) -> None:
         """Nothing to do: an experiment's runs are not paused by a page."""
