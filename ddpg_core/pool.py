@@ -79,6 +79,7 @@ IDLE_POLL_S = 0.5  # how long an idle worker waits on its pipe at a time
 NICE = 10  # a worker's priority below the web server's (Linux: about a tenth of its weight)
 CALL_TIMEOUT_S = 30.0  # a call answered at once that gets no answer in this long fails
 PING_S = 1.0  # how often the watchdog pings a worker that has runs
+JOINING = ("build", "start")  # the calls that add a run that will train (``_Worker.busy``)
 WATCHDOG_S = float(os.environ.get("DDPG_LAB_WATCHDOG_S") or 5.0)  # unanswered this long: killed
 HANG = 6  # ... unless it had no CPU meanwhile (a busy machine): then at HANG x WATCHDOG_S
 RUNS_PER_SESSION = 8  # a lesson's live trainer each, Compare and lesson 2's planner
@@ -266,7 +267,7 @@ class Pool:
         return self._workers
 
     def _least_busy(self) -> _Worker:
-        return min(self._started(), key=lambda w: (w.late() > PING_S, w.load, w.runs))
+        return min(self._started(), key=lambda w: (w.late() > PING_S, w.busy, w.runs))
 
     def close_later(self, run: RemoteRun) -> None:
         """Close ``run`` from the watchdog's thread: for a finalizer, which may run inside
@@ -354,6 +355,7 @@ class _Worker:
         self.conn = Connection(ours.detach())
         self.runs = 0  # runs placed here
         self.load = 0  # runs that want to train here, as of the worker's last answer
+        self._joining: set[int] = set()  # builds and starts sent, not yet answered
         self.alive = True
         self._ready_at: float | None = None  # when its loop started (imports done)
         self._pending: dict[int, Future] = {}
@@ -380,14 +382,22 @@ class _Worker:
                 self._pending[request] = future
                 if prompt:
                     self._prompt[request] = time.monotonic()
-                if op == "start":
-                    self.load += 1  # until its answer says how many train here
+                if op in JOINING and prompt:
+                    self._joining.add(request)
             try:
                 self.conn.send_bytes(message)
             except OSError:  # it ended before the reader saw the pipe end
                 self._died()
                 raise self._gone() from None
         return future
+
+    @property
+    def busy(self) -> int:
+        """Runs that want to train here, counting those on their way: the last answer's
+        count is stale while builds and starts sent after it wait (a class pressing Train
+        at once), and routing by it alone sent most of a class to one worker."""
+        with self._lock:
+            return self.load + len(self._joining)
 
     def _gone(self) -> WorkerGoneError:
         return WorkerGoneError(STUCK if self._stuck else ENDED)
@@ -439,6 +449,7 @@ class _Worker:
                 with self._lock:
                     future = self._pending.pop(request)
                     self._prompt.pop(request, None)
+                    self._joining.discard(request)
                     self.load = load
                 if ok:
                     future.set_result(value)

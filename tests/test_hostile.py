@@ -282,6 +282,30 @@ def test_new_runs_go_to_the_worker_with_the_shortest_queue():
         workers.close()
 
 
+def test_a_run_on_its_way_to_a_worker_counts_there_before_the_worker_answers():
+    """A class pressing Train at once: builds sent to a worker that answers only between
+    its chunks count there at once, so the next learner goes to the other worker (routing
+    by the last answer's count alone piled a class onto one worker: in ws_load with 32
+    learners, some waited the whole 40 s for a first turn)."""
+    workers = Pool(2)
+    try:
+        config = get_algo("qlearning").config()
+        job, snap = snapshot.job(QLEARN), snapshot.job_snapshot
+        slow = workers.open(hostile_jobs.Sleeper, 1.0, hostile_jobs.nothing)
+        slow.call("start")  # its worker now answers once a second
+        quick = workers.open(job, config, snap)
+        paused = workers.open(job, config, snap)  # beside ``quick``: 1 run there, 2 here
+        quick.call("start")
+        assert slow.worker is not quick.worker and paused.worker is quick.worker
+        on_its_way = threading.Thread(target=workers.open, args=(job, config, snap))
+        on_its_way.start()  # to the slow worker (fewer runs), waiting for its chunk to end
+        time.sleep(0.2)
+        assert workers.open(job, config, snap).worker is quick.worker
+        on_its_way.join()
+    finally:
+        workers.close()
+
+
 def test_a_step_that_outlasts_the_orphan_time_is_not_passed_over():
     workers = Pool(1)
     try:

@@ -27,13 +27,13 @@ from __future__ import annotations
 import gc
 
 import streamlit as st
-from streamlit.runtime.pages_manager import PagesManager
+
+from ddpg_core.ui.streamlit_private import use_app_navigation
 
 
 def require_app_navigation() -> None:
     """Call first on every page: rerun through app.py if Streamlit bypassed it."""
-    if PagesManager.uses_pages_directory:
-        PagesManager.uses_pages_directory = False
+    if use_app_navigation():
         st.rerun()
 
 

@@ -30,14 +30,14 @@ import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
-from urllib.parse import urlencode, urlsplit
+from urllib.parse import urlencode
 
 import streamlit as st
 from streamlit.delta_generator import DeltaGenerator
-from streamlit.runtime.scriptrunner import get_script_run_ctx
 
 from ddpg_core.config import shorten
 from ddpg_core.ui.markup import code, plain
+from ddpg_core.ui.streamlit_private import browser_url, page_hash
 
 SHOWN_CHARS = 40  # a value longer than this is cut in the notice
 
@@ -208,29 +208,16 @@ def settings_link() -> None:
 
 def _copy_control(values: dict[str, str]) -> None:
     with st.sidebar.popover("Copy a link to these settings", icon=":material/link:"):
-        st.code(f"{_page_url()}?{urlencode(values)}", language=None, wrap_lines=True)
+        st.code(f"{browser_url()}?{urlencode(values)}", language=None, wrap_lines=True)
         st.caption(
             "Opening this link sets every setting of this page as it is now: with the same "
             "seed, as many steps train the same run."
         )
 
 
-def _page_url() -> str:
-    """The page's address in the learner's browser, without its query ("" if unknown).
-
-    Not ``st.context.url``: Streamlit 1.68 rebuilds that from the page names and cuts
-    ".../ddpg" to ".../d/ddpg" (it takes the "dpg" page's path for the end of "ddpg")."""
-    ctx = get_script_run_ctx()
-    info = ctx.context_info if ctx else None
-    if info is None or not info.HasField("url"):
-        return ""
-    return urlsplit(info.url)._replace(query="", fragment="").geturl()
-
-
 def _run() -> _Run:
     """This run's record, begun by the run's first linked widget."""
-    ctx = get_script_run_ctx()
-    page = ctx.page_script_hash if ctx else ""
+    page = page_hash()
     run: _Run | None = st.session_state.get("links.run")
     if run is None or run.page != page:
         first = page not in st.session_state.get("links.pages", set())

@@ -39,14 +39,13 @@ from functools import partial
 from typing import Any, Literal, NamedTuple
 
 import streamlit as st
-from streamlit.runtime import Runtime
-from streamlit.runtime.scriptrunner import get_script_run_ctx
 
 from ddpg_core import snapshot
 from ddpg_core.config import structural_changes
 from ddpg_core.evaluation import solve_threshold
 from ddpg_core.pool import SLICE_S
 from ddpg_core.trainer import Trainer
+from ddpg_core.ui.streamlit_private import session_connected, session_id
 from ddpg_core.ui.widgets import label
 from ddpg_core.ui.worker import Build, Connected, LiveRun, pages_present
 
@@ -156,16 +155,13 @@ def _restart_notice(changed: list[str]) -> str:
 
 def session_owner() -> str | None:
     """This browser session's id: what the trainer pool counts a learner's runs by."""
-    ctx = get_script_run_ctx()
-    return ctx.session_id if ctx else None
+    return session_id()
 
 
 def _connected() -> Connected:
     """Whether this script's browser tab is still connected (always, outside a server)."""
-    session_id = session_owner()
-    if session_id is None:
-        return lambda: True
-    return lambda: not Runtime.exists() or Runtime.instance().is_active_session(session_id)
+    session = session_id()
+    return (lambda: True) if session is None else session_connected(session)
 
 
 # ------------------------------------------------------------------ buttons
