@@ -47,6 +47,7 @@ from ddpg_core.agents.ddpg import DDPGAgent, DDPGConfig
 from ddpg_core.buffers import Batch, ReplayRings
 from ddpg_core.divergence import problems, q_limit
 from ddpg_core.envs import make_env
+from ddpg_core.envs.vector import vector_envs
 from ddpg_core.evaluation import evaluate
 from ddpg_core.nets import descend, frozen
 
@@ -242,9 +243,12 @@ class BatchedDDPG:
     ) -> None:  # fmt: skip
         self.env_id, self.eval_every = env_id, eval_every
         streams = [np.random.SeedSequence(s).generate_state(4) for s in seeds]
-        self.envs = [make_env(env_id) for _ in configs]
+        self.envs = vector_envs(env_id, [int(s[1]) for s in streams])
         self.eval_envs = [[make_env(env_id) for _ in range(eval_episodes)] for _ in configs]
-        obs_space, act_space = self.envs[0].observation_space, self.envs[0].action_space
+        obs_space, act_space = (
+            self.eval_envs[0][0].observation_space,
+            self.eval_envs[0][0].action_space,
+        )
         agents = [DDPGAgent(c, obs_space, act_space, int(s[0]))
                   for c, s in zip(configs, streams, strict=True)]  # fmt: skip
         self.learner = BatchedLearner(agents)
@@ -252,10 +256,10 @@ class BatchedDDPG:
         self.low, self.high, self.half_range = agents[0].low, agents[0].high, agents[0].half_range
         self.replay = ReplayRings(configs, obs_space, act_space, [int(s[2]) for s in streams],
                              max_steps)  # fmt: skip
-        for env, s in zip(self.envs, streams, strict=True):
-            env.action_space.seed(int(s[3]))
-        self.obs = np.stack([env.reset(seed=int(s[1]))[0]
-                             for env, s in zip(self.envs, streams, strict=True)])  # fmt: skip
+        self.warmup = [copy.deepcopy(act_space) for _ in configs]  # each agent's warm-up draws
+        for space, s in zip(self.warmup, streams, strict=True):
+            space.seed(int(s[3]))
+        self.obs = self.envs.reset()
         self.runs = [AgentRun(c, s, []) for c, s in zip(configs, seeds, strict=True)]
         self.gammas = np.array([c.gamma for c in configs])
         self.max_abs_reward = np.ones(len(configs))  # each agent's largest |r| (the Trainer's)
@@ -298,14 +302,15 @@ class BatchedDDPG:
         """Algorithm 1's inner loop for every agent: act, execute, store, learn."""
         warming_up = self.steps < self.config.learning_starts
         actions = self._actions(warming_up)
-        for k, (env, action) in enumerate(zip(self.envs, actions, strict=True)):
-            next_obs, reward, terminated, truncated, _ = env.step(action)
-            self.replay.add(k, self.obs[k], action, reward, next_obs, terminated)
-            self.max_abs_reward[k] = max(self.max_abs_reward[k], abs(reward))
-            if terminated or truncated:
-                next_obs, _ = env.reset()
-                self.noise[k].reset()
-            self.obs[k] = next_obs
+        # Algorithm 1: "Execute action a_t and observe reward r_t and new state s_{t+1}".
+        next_obs, reward, terminated, truncated = self.envs.step(actions)
+        # Algorithm 1: "Store transition (s_t, a_t, r_t, s_{t+1}) in R".
+        self.replay.add(self.obs, actions, reward, next_obs, terminated)
+        self.max_abs_reward = np.maximum(self.max_abs_reward, np.abs(reward))
+        done = terminated | truncated
+        for k in np.flatnonzero(done):
+            self.noise[k].reset()
+        self.obs = self.envs.reset_done(done) if done.any() else next_obs
         self.steps += 1
         if not warming_up:
             for _ in range(self.config.updates_per_step):
@@ -314,7 +319,7 @@ class BatchedDDPG:
     def _actions(self, warming_up: bool) -> np.ndarray:
         """Uniform random until learning starts; then mu(s) + N, clipped (as DDPGAgent.act)."""
         if warming_up:
-            return np.stack([env.action_space.sample() for env in self.envs])
+            return np.stack([space.sample() for space in self.warmup])
         mu = self.learner.act(self.obs)
         noise = np.stack([n() for n in self.noise])
         return np.clip(mu + self.half_range * noise, self.low, self.high).astype(np.float32)

@@ -124,12 +124,13 @@ class ReplayRings:
         self.pos, self.size = np.zeros(k, np.int64), np.zeros(k, np.int64)
         self.rngs = [np.random.default_rng(s) for s in seeds]
 
-    def add(self, k: int, obs, action, reward: float, next_obs, terminated: bool) -> None:
-        i = self.pos[k]
-        self.obs[k, i], self.action[k, i], self.reward[k, i] = obs, action, reward
-        self.next_obs[k, i], self.terminated[k, i] = next_obs, terminated
-        self.pos[k] = (i + 1) % self.capacity[k]
-        self.size[k] = min(self.size[k] + 1, self.capacity[k])
+    def add(self, obs, action, reward, next_obs, terminated) -> None:
+        """One transition of every agent (each argument with a leading K), into its ring."""
+        rows, i = np.arange(len(self.pos)), self.pos
+        self.obs[rows, i], self.action[rows, i], self.reward[rows, i] = obs, action, reward
+        self.next_obs[rows, i], self.terminated[rows, i] = next_obs, terminated
+        self.pos = (i + 1) % self.capacity
+        self.size = np.minimum(self.size + 1, self.capacity)
 
     def sample(self, n: int) -> Batch:
         """Each agent's minibatch: n uniform draws from its ring (as ReplayBuffer.sample),

@@ -80,8 +80,7 @@ def test_k_rings_sample_as_k_replay_buffers_with_the_same_seeds():
     singles = [ReplayBuffer(n, 2, 1, seed=s) for n, s in zip(sizes, seeds, strict=True)]
     for i in range(12):
         transition = (np.full(2, i), np.array([i / 10]), float(i), np.full(2, i + 1), i % 5 == 0)
-        for k in range(4):
-            rings.add(k, *transition)
+        rings.add(*(np.stack([x] * 4) for x in transition))
         for single in singles:
             single.add(*transition, False)
         for _ in range(2):  # draws interleaved with adds, as in training

@@ -22,11 +22,11 @@ from ddpg_core.pool import Build
 from ddpg_core.ui.live import (
     DRAW_S,
     Button,
-    _connected,
-    _waiting,
     button_row,
     server_pace,
     session_owner,
+    tab_connected,
+    turn_line,
 )
 from ddpg_core.ui.worker import LiveRun, Mirror
 
@@ -68,7 +68,7 @@ def _buttons(run: LiveRun) -> tuple[Button, ...]:
     done = run.trainer is None or run.trainer.finished or not run.alive
     return (
         Button("Train", "train", "play_arrow", "Train every agent at once, redrawing as it goes.",
-               run.start, (_connected(),), disabled=done or run.running, kind="primary"),
+               run.start, (tab_connected(),), disabled=done or run.running, kind="primary"),
         Button("Pause", "pause", "pause", "Stop after the current chunk; nothing is lost.",
                run.pause, disabled=not run.running),
         Button("Reset", "reset", "restart_alt",
@@ -79,12 +79,12 @@ def _buttons(run: LiveRun) -> tuple[Button, ...]:
 
 def _progress(ticking: bool, band: str, per_seed: bool) -> None:
     run: LiveRun = st.session_state[f"live_comparison.{KEY}"]
-    run.drawn(_connected())
+    run.drawn(tab_connected())
     with run.turn() as comparison:
         if run.error:
             st.error(run.error)
         if comparison is not None:
-            _waiting(run)
+            turn_line(run)
             _draw(comparison, band, per_seed)
     if ticking and not run.running:
         st.rerun()  # finished, paused or failed: a full rerun stops the timer, frees Train

@@ -158,7 +158,7 @@ def session_owner() -> str | None:
     return session_id()
 
 
-def _connected() -> Connected:
+def tab_connected() -> Connected:
     """Whether this script's browser tab is still connected (always, outside a server)."""
     session = session_id()
     return (lambda: True) if session is None else session_connected(session)
@@ -172,7 +172,7 @@ def _buttons(run: LiveRun, build: Build, step_size: int) -> tuple[Button, ...]:
         Button("Train", "train", "play_arrow",
                "Train continuously, redrawing the charts as it goes (up to "
                f"{snapshot.MAX_STEPS:,} env steps, the most one agent trains on this server).",
-               run.start, (_connected(),), disabled=stuck or run.running, kind="primary"),
+               run.start, (tab_connected(),), disabled=stuck or run.running, kind="primary"),
         Button("Pause", "pause", "pause", "Stop after the current chunk; nothing is lost.",
                run.pause, disabled=not run.running),
         Button("Step", "step", "skip_next",
@@ -211,11 +211,11 @@ def server_pace() -> float:
 def _panel(key: str, ticking: bool, pace: float) -> None:
     """The first fragment: errors and metrics, every ``run_every`` s while ticking."""
     run = live_run(key)
-    run.drawn(_connected())
+    run.drawn(tab_connected())
     with run.turn() as trainer:
         if run.error:
             st.error(run.error)
-        _waiting(run)
+        turn_line(run)
         _status(trainer)
     if ticking and pace > 1:
         st.caption(
@@ -238,7 +238,7 @@ def _drawing(key: str, render: Render) -> None:
         st.error(run.error)
 
 
-def _waiting(run: LiveRun) -> None:
+def turn_line(run: LiveRun) -> None:
     """While the run shares its trainer with others, whose turn it is: one line that stays
     in place, so the page does not jump at each turn."""
     if not (run.running and run.position is not None and run.sharing > 1):
