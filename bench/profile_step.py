@@ -9,7 +9,7 @@ objects (no change to the library): environment (env.step), action selection
 critic target y, the forward passes of the critic and actor losses, the target
 update, and what is left of update(): both backward passes and Adam steps.
 Bookkeeping is the rest of the step (storing, History, logging, evaluation every
-500 steps).
+500 steps). It also times one greedy evaluation (10 episodes) on its own.
 """
 
 from __future__ import annotations
@@ -83,6 +83,18 @@ def throughput(preset: str, updates: int) -> None:
     print(f"{preset} preset: {rate:,.0f} gradient updates per second (batch {config.batch_size})")
 
 
+def evaluation(preset: str, repeats: int = 20) -> None:
+    """One greedy evaluation of the Trainer's 10 episodes (``Trainer.evaluate``: returns,
+    predicted Q, Monte Carlo returns), the mean of ``repeats`` after one to warm up."""
+    trainer = Trainer("ddpg", get_algo("ddpg").config(preset), "Pendulum-v1", seed=0)
+    trainer.evaluate()
+    t0 = time.perf_counter()
+    for _ in range(repeats):
+        trainer.evaluate()
+    ms = 1e3 * (time.perf_counter() - t0) / repeats
+    print(f"{preset} preset: {ms:.1f} ms per greedy evaluation of {trainer.eval_episodes} episodes")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=2_000)
@@ -92,6 +104,8 @@ def main() -> None:
     print(f"torch threads: {args.threads}")
     for preset in ("fast", "paper"):
         throughput(preset, 500)
+    for preset in ("fast", "paper"):
+        evaluation(preset)
     for preset in ("fast", "paper"):
         profile(preset, args.steps)
 

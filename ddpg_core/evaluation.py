@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING, Any
 import gymnasium as gym
 import numpy as np
 
-from ddpg_core.envs import physical_state
+from ddpg_core.envs.vector import as_vector
 
 if TYPE_CHECKING:
     from ddpg_core.agents.base import Agent
@@ -67,27 +67,27 @@ def _play_greedy(
     agent: Agent, envs: list[gym.Env], watch: list | None = None
 ) -> tuple[list[list], list]:
     """Every env's episode as (s_t, a_t, r_t) triples, and the state where a time limit cut
-    it (None where it terminated). The envs step in lockstep: one batched act per step."""
-    obs = [env.reset(seed=EVAL_SEED + i)[0] for i, env in enumerate(envs)]
+    it (None where it terminated). The envs step in lockstep, as one (``envs.vector``: the
+    pendulums as arrays): one batched act and one step of the envs still playing."""
+    vector = as_vector(envs, [EVAL_SEED + i for i in range(len(envs))])
+    obs = vector.reset()
     if watch is not None:
-        watch.append(physical_state(envs[0]))
+        watch.append(vector.physical_state(0))
     traces: list[list[tuple[Any, Any, float]]] = [[] for _ in envs]
     cuts: list[Any] = [None] * len(envs)
-    active = list(range(len(envs)))
-    while active:
-        actions = agent.act_batch(np.stack([obs[i] for i in active]))
-        still = []
-        for i, action in zip(active, actions, strict=True):
-            next_obs, reward, terminated, truncated, _ = envs[i].step(action)
-            traces[i].append((obs[i], action, float(reward)))
-            obs[i] = next_obs
-            if watch is not None and i == 0:
-                watch.append(physical_state(envs[0]))
-            if truncated and not terminated:
-                cuts[i] = next_obs
-            if not (terminated or truncated):
-                still.append(i)
-        active = still
+    active = np.arange(len(envs))
+    while active.size:
+        actions = agent.act_batch(obs[active])
+        next_obs, rewards, terminated, truncated = vector.step(actions, active)
+        for j, i in enumerate(active):
+            traces[i].append((obs[i], actions[j], float(rewards[j])))
+            if truncated[j] and not terminated[j]:
+                cuts[i] = next_obs[j]
+        obs = obs.copy()
+        obs[active] = next_obs
+        if watch is not None and active[0] == 0:
+            watch.append(vector.physical_state(0))
+        active = active[~(terminated | truncated)]
     return traces, cuts
 
 

@@ -441,18 +441,16 @@ def test_state_grid_and_action_values_find_the_wrappers_under_any_others():
 
 @pytest.mark.parametrize("actions", ["random", "fixed"])
 def test_pendulum_arrays_step_as_gymnasiums_pendulum_for_whole_episodes(actions):
-    """Three pendulums for two and a half episodes (so through two resets), each beside the
+    """Three pendulums for ten episodes (so through nine resets), each beside the
     gymnasium env a single Trainer with that seed would step; actions beyond the torque
-    limit too, which both clip. States, observations and flags are the same to the bit; a
-    reward may differ in its last bits (up to 6e-11 seen here, 3 steps in 6,000: numpy's
-    array and scalar arithmetic), far below float32, in which the replay buffer keeps it."""
+    limit too, which both clip: the same observations, rewards and flags, to the bit."""
     seeds = (0, 7, 123)
     singles = [gym.make("Pendulum-v1") for _ in seeds]
     obs = np.stack([env.reset(seed=s)[0] for env, s in zip(singles, seeds, strict=True)])
     arrays = PendulumArrays(seeds)
     np.testing.assert_array_equal(arrays.reset(), obs)
     rng = np.random.default_rng(1)
-    for t in range(500):
+    for t in range(2_000):
         if actions == "random":
             a = rng.uniform(-2.5, 2.5, (3, 1)).astype(np.float32)
         else:
@@ -460,7 +458,7 @@ def test_pendulum_arrays_step_as_gymnasiums_pendulum_for_whole_episodes(actions)
         next_obs, reward, terminated, truncated = arrays.step(a)
         want = [env.step(a[k]) for k, env in enumerate(singles)]
         np.testing.assert_array_equal(next_obs, np.stack([w[0] for w in want]), err_msg=str(t))
-        np.testing.assert_allclose(reward, [w[1] for w in want], rtol=0, atol=1e-9)
+        np.testing.assert_array_equal(reward, [w[1] for w in want], err_msg=str(t))
         assert terminated.tolist() == [w[2] for w in want] == [False] * 3
         assert truncated.tolist() == [w[3] for w in want] == [(t + 1) % 200 == 0] * 3
         if truncated.any():

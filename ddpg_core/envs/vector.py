@@ -30,16 +30,38 @@ from typing import Protocol
 import gymnasium as gym
 import numpy as np
 from gymnasium.utils import seeding
+from gymnasium.wrappers import TimeLimit
 
-from ddpg_core.envs import make_env
+from ddpg_core.envs import make_env, physical_state
 
 MAX_SPEED, MAX_TORQUE, DT, G, M, L = 8.0, 2.0, 0.05, 10.0, 1.0, 1.0
 HIGH = np.array([np.pi, 1.0])  # starts: theta in [-pi, pi], theta_dot in [-1, 1]
 TIME_LIMIT = 200  # gymnasium.make's TimeLimit for Pendulum-v1
+Step = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]  # obs, reward, terminated, truncated
+
+
+class VectorEnv(Protocol):
+    """K envs as one: observations (K, obs_dim), rewards (K,), flags (K,) of bool.
+    ``step(actions, rows)`` steps the envs ``rows`` only (all: None), one action each."""
+
+    def reset(self) -> np.ndarray: ...
+
+    def reset_done(self, done: np.ndarray) -> np.ndarray: ...
+
+    def step(self, actions: np.ndarray, rows: np.ndarray | None = None) -> Step: ...
+
+    def physical_state(self, k: int) -> np.ndarray: ...
 
 
 def angle_normalize(x: np.ndarray) -> np.ndarray:
     return ((x + np.pi) % (2 * np.pi)) - np.pi
+
+
+def _squared(x: np.ndarray) -> np.ndarray:
+    """x ** 2 element by element as numpy scalars square (libm's ``pow``), as gymnasium's
+    step does: numpy's array square differs from it in the last bit for about 1 value in
+    1,200, and the rewards are to be gymnasium's to the bit."""
+    return np.array([v**2 for v in x], dtype=x.dtype)
 
 
 class PendulumArrays:
@@ -61,41 +83,36 @@ class PendulumArrays:
         self.elapsed[done] = 0
         return self._obs()
 
-    def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """One step of every pendulum under ``actions`` (K, 1): observations, rewards,
-        terminated (never) and truncated (at ``TIME_LIMIT`` steps since the reset)."""
-        th, thdot = self.state[:, 0], self.state[:, 1]
+    def step(self, actions: np.ndarray, rows: np.ndarray | None = None) -> Step:
+        """One step of the pendulums ``rows`` (all: None) under ``actions`` (one row each):
+        observations, rewards, terminated (never) and truncated (at ``TIME_LIMIT`` steps
+        since the reset)."""
+        at = slice(None) if rows is None else rows
+        th, thdot = self.state[at, 0], self.state[at, 1]
         u = np.clip(actions, -MAX_TORQUE, MAX_TORQUE)[:, 0]
-        costs = angle_normalize(th) ** 2 + 0.1 * thdot**2 + 0.001 * (u**2)
+        costs = _squared(angle_normalize(th)) + 0.1 * _squared(thdot) + 0.001 * _squared(u)
         newthdot = thdot + (3 * G / (2 * L) * np.sin(th) + 3.0 / (M * L**2) * u) * DT
         newthdot = np.clip(newthdot, -MAX_SPEED, MAX_SPEED)
-        self.state = np.stack([th + newthdot * DT, newthdot], axis=1)
-        self.elapsed += 1
-        never = np.zeros(len(self.rngs), bool)
-        return self._obs(), -costs, never, self.elapsed >= TIME_LIMIT
+        self.state[at] = np.stack([th + newthdot * DT, newthdot], axis=1)
+        self.elapsed[at] += 1
+        never = np.zeros(len(costs), bool)
+        return self._obs()[at], -costs, never, self.elapsed[at] >= TIME_LIMIT
+
+    def physical_state(self, k: int) -> np.ndarray:
+        """Pendulum k's (theta, theta_dot), as ``envs.physical_state`` gives an env's."""
+        return self.state[k].copy()
 
     def _obs(self) -> np.ndarray:
         th, thdot = self.state[:, 0], self.state[:, 1]
         return np.stack([np.cos(th), np.sin(th), thdot], axis=1).astype(np.float32)
 
 
-class VectorEnv(Protocol):
-    """K envs as one: observations (K, obs_dim), rewards (K,), flags (K,) of bool."""
-
-    def reset(self) -> np.ndarray: ...
-
-    def reset_done(self, done: np.ndarray) -> np.ndarray: ...
-
-    def step(
-        self, actions: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]: ...
-
-
 class EnvLoop:
-    """K envs of ``make_env(env_id)``, stepped one after another, as a ``VectorEnv``."""
+    """K gymnasium envs, stepped one after another, as a ``VectorEnv``: ``reset`` gives env
+    k ``seeds[k]``, and its later resets go on with its own stream."""
 
-    def __init__(self, env_id: str, seeds: Sequence[int]) -> None:
-        self.envs: list[gym.Env] = [make_env(env_id) for _ in seeds]
+    def __init__(self, envs: Sequence[gym.Env], seeds: Sequence[int]) -> None:
+        self.envs = list(envs)
         self.seeds = [int(seed) for seed in seeds]
         self.obs = np.zeros(0)
 
@@ -106,17 +123,36 @@ class EnvLoop:
 
     def reset_done(self, done: np.ndarray) -> np.ndarray:
         for k in np.flatnonzero(done):
-            self.obs[k] = self.envs[k].reset()[0]  # the env's own stream of starts goes on
+            self.obs[k] = self.envs[k].reset()[0]
         return self.obs.copy()
 
-    def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        steps = [env.step(a) for env, a in zip(self.envs, actions, strict=True)]
-        self.obs = np.stack([s[0] for s in steps])
+    def step(self, actions: np.ndarray, rows: np.ndarray | None = None) -> Step:
+        rows = np.arange(len(self.envs)) if rows is None else rows
+        steps = [self.envs[k].step(a) for k, a in zip(rows, actions, strict=True)]
+        self.obs[rows] = np.stack([s[0] for s in steps])
         flags = [np.array([s[i] for s in steps], bool) for i in (2, 3)]
-        return self.obs.copy(), np.array([s[1] for s in steps], np.float64), *flags
+        return self.obs[rows], np.array([s[1] for s in steps], np.float64), *flags
+
+    def physical_state(self, k: int) -> np.ndarray:
+        return physical_state(self.envs[k])
 
 
 def vector_envs(env_id: str, seeds: Sequence[int]) -> VectorEnv:
     """K envs of ``make_env(env_id)`` with these start seeds: arrays for Pendulum-v1, else
     a loop."""
-    return PendulumArrays(seeds) if env_id == "Pendulum-v1" else EnvLoop(env_id, seeds)
+    if env_id == "Pendulum-v1":
+        return PendulumArrays(seeds)
+    return EnvLoop([make_env(env_id) for _ in seeds], seeds)
+
+
+def as_vector(envs: Sequence[gym.Env], seeds: Sequence[int]) -> VectorEnv:
+    """These envs as one: arrays where each is a plain ``make_env("Pendulum-v1")`` (no
+    discretising view, gymnasium's g), else a loop over them."""
+    plain = all(_plain_pendulum(env) for env in envs)
+    return PendulumArrays(seeds) if plain else EnvLoop(envs, seeds)
+
+
+def _plain_pendulum(env: gym.Env) -> bool:
+    spec = env.spec
+    return (isinstance(env, TimeLimit) and spec is not None and spec.id == "Pendulum-v1"
+            and spec.max_episode_steps == TIME_LIMIT and env.unwrapped.g == G)  # fmt: skip
