@@ -395,7 +395,8 @@ class _Worker:
     def busy(self) -> int:
         """Runs that want to train here, counting those on their way: the last answer's
         count is stale while builds and starts sent after it wait (a class pressing Train
-        at once), and routing by it alone sent most of a class to one worker."""
+        at once); routing by it alone piled such a class onto one worker, where some
+        learners waited 40 s for a first turn (BENCHMARKS.md, "Safe to host")."""
         with self._lock:
             return self.load + len(self._joining)
 
