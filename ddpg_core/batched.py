@@ -47,7 +47,7 @@ from ddpg_core.agents.ddpg import DDPGAgent, DDPGConfig
 from ddpg_core.buffers import Batch, ReplayRings
 from ddpg_core.divergence import problems, q_limit
 from ddpg_core.envs import make_env
-from ddpg_core.envs.vector import vector_envs
+from ddpg_core.envs.vector import as_vector
 from ddpg_core.evaluation import evaluate
 from ddpg_core.nets import descend, frozen
 
@@ -243,7 +243,7 @@ class BatchedDDPG:
     ) -> None:  # fmt: skip
         self.env_id, self.eval_every = env_id, eval_every
         streams = [np.random.SeedSequence(s).generate_state(4) for s in seeds]
-        self.envs = vector_envs(env_id, [int(s[1]) for s in streams])
+        self.envs = as_vector([make_env(env_id) for _ in configs], [int(s[1]) for s in streams])
         self.eval_envs = [[make_env(env_id) for _ in range(eval_episodes)] for _ in configs]
         obs_space, act_space = (
             self.eval_envs[0][0].observation_space,

@@ -35,9 +35,12 @@ def solve_threshold(env_id: str) -> float | None:
 def first_solved(evals: Sequence[dict], env_id: str) -> dict | None:
     """The first evaluation whose mean return reached the env's threshold, or None."""
     threshold = solve_threshold(env_id)
-    if threshold is None:
-        return None
-    return next((e for e in evals if e["return_mean"] >= threshold), None)
+    return None if threshold is None else first_reaching(evals, threshold)
+
+
+def first_reaching(evals: Sequence[dict], line: float) -> dict | None:
+    """The first evaluation whose mean return reached ``line``, or None."""
+    return next((e for e in evals if e["return_mean"] >= line), None)
 
 
 def run_greedy_episodes(

@@ -33,7 +33,7 @@ from ddpg_core.buffers import ReplayBuffer
 from ddpg_core.config import ConfigError, structural_changes
 from ddpg_core.divergence import problem, q_limit
 from ddpg_core.envs import make_env, physical_state
-from ddpg_core.evaluation import evaluate, first_solved
+from ddpg_core.evaluation import evaluate, first_reaching, first_solved
 from ddpg_core.instruments.timeline import AgentSnapshot, Timeline, online_weights
 from ddpg_core.instruments.update import UpdateRecord, can_trace, traced_update
 
@@ -189,9 +189,8 @@ class Trainer:
 
     def finished(self, steps: int, until_return: float | None = None) -> bool:
         """Whether ``train(steps, until_return=...)`` has nothing left to do."""
-        reached = until_return is not None and any(
-            e["return_mean"] >= until_return for e in self.history.evals
-        )
+        line = until_return
+        reached = line is not None and first_reaching(self.history.evals, line) is not None
         return self.steps >= steps or self.diverged or reached
 
     def _take_pending(self) -> None:

@@ -12,7 +12,7 @@ import pytest
 from ddpg_core.agents import get_algo
 from ddpg_core.compare import Comparison, ComparisonSpec
 from ddpg_core.envs import BALANCE_ID
-from ddpg_core.evaluation import solve_threshold
+from ddpg_core.evaluation import first_reaching, solve_threshold
 from ddpg_core.nets import set_torch_threads
 from ddpg_core.trainer import Trainer
 
@@ -27,7 +27,8 @@ def steps_to_reach(
     config = get_algo(algo).config(preset, **changes)
     trainer = Trainer(algo, config, env_id, seed, eval_every=eval_every)
     trainer.train(max_steps, until_return=threshold)
-    return next((e["step"] for e in trainer.history.evals if e["return_mean"] >= threshold), None)
+    reached = first_reaching(trainer.history.evals, threshold)
+    return reached["step"] if reached else None
 
 
 def test_ddpg_fast_preset_solves_pendulum_within_5000_steps_median_of_5_seeds():

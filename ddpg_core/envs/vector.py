@@ -1,7 +1,9 @@
-"""K environments stepped as one, for the batched engine: ``vector_envs(env_id, seeds)``.
+"""K environments stepped as one: ``as_vector(envs, seeds)`` (the batched engine's
+training envs, and the greedy episodes of every evaluation).
 
-Pendulum-v1 is ``PendulumArrays``, K pendulums as arrays. The pymunk cart-poles (one
-physics space per env; pymunk cannot step several at once) and every other id are
+Plain Pendulum-v1 envs (``make_env``'s, with no discretising view) become
+``PendulumArrays``, K pendulums as arrays. The pymunk cart-poles (one physics space per
+env; pymunk cannot step several at once) and every other env are
 ``EnvLoop``: K gymnasium envs stepped one after another, behind the same interface
 (``reset()``, ``step(actions)``, ``reset_done(done)``), so the engine has one loop.
 
@@ -32,7 +34,7 @@ import numpy as np
 from gymnasium.utils import seeding
 from gymnasium.wrappers import TimeLimit
 
-from ddpg_core.envs import make_env, physical_state
+from ddpg_core.envs import physical_state
 
 MAX_SPEED, MAX_TORQUE, DT, G, M, L = 8.0, 2.0, 0.05, 10.0, 1.0, 1.0
 HIGH = np.array([np.pi, 1.0])  # starts: theta in [-pi, pi], theta_dot in [-1, 1]
@@ -135,14 +137,6 @@ class EnvLoop:
 
     def physical_state(self, k: int) -> np.ndarray:
         return physical_state(self.envs[k])
-
-
-def vector_envs(env_id: str, seeds: Sequence[int]) -> VectorEnv:
-    """K envs of ``make_env(env_id)`` with these start seeds: arrays for Pendulum-v1, else
-    a loop."""
-    if env_id == "Pendulum-v1":
-        return PendulumArrays(seeds)
-    return EnvLoop([make_env(env_id) for _ in seeds], seeds)
 
 
 def as_vector(envs: Sequence[gym.Env], seeds: Sequence[int]) -> VectorEnv:

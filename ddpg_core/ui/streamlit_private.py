@@ -1,4 +1,4 @@
-"""The four things this app needs that Streamlit's public API does not offer, in one place.
+"""The five things this app needs that Streamlit's public API does not offer, in one place.
 
 Checked on Streamlit ``CHECKED_ON``; ``tests/test_streamlit_private.py`` fails on any other
 version, so that an upgrade checks each name here again (then raise ``CHECKED_ON``).
