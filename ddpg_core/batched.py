@@ -26,8 +26,11 @@ Per agent: its knobs τ, γ, σ, θ, noise kind, target mode and replay (on, off
 its environment, replay ring (one preallocated array with a leading K, each agent's ring
 at its own capacity; without replay the minibatch is the last transition repeated N
 times, which has the same mean loss and gradient as N = 1), noise process and generator,
-and evaluation (``evaluation.evaluate``, as the Trainer does). Shared by the agents of a
-batch: network sizes, learning rates, weight decay, minibatch size N, warm-up steps and
+and evaluation rows (``evaluation.summarise``, as the Trainer's). The evaluation of all
+K agents is one rollout (``evaluation.GreedyRollout``): their K x E greedy episodes step
+as one vector env, with one forward pass of every actor per time step.
+
+Shared by the agents of a batch: network sizes, learning rates, weight decay, minibatch size N, warm-up steps and
 updates per step. Variants that differ in those run as separate batches
 (``ddpg_core.compare``); batch normalisation (``batch_norm=True``), which this engine does
 not stack, runs as single agents.
@@ -39,6 +42,7 @@ import copy
 import math
 import time
 from dataclasses import dataclass
+from functools import partial
 
 import numpy as np
 import torch
@@ -48,8 +52,10 @@ from ddpg_core.buffers import Batch, ReplayRings
 from ddpg_core.divergence import problems, q_limit
 from ddpg_core.envs import make_env
 from ddpg_core.envs.vector import as_vector
-from ddpg_core.evaluation import evaluate
+from ddpg_core.evaluation import GreedyRollout, row, summarise
 from ddpg_core.nets import descend, frozen
+
+Rows = slice | torch.Tensor  # some of the K agents: a slice, or a tensor of their indices
 
 #: Fields of DDPGConfig that every agent of one batch must share.
 SHARED = (
@@ -74,8 +80,8 @@ class StackedMLP:
                        for ls in layers]  # fmt: skip
         self.relu_last = relu_last
 
-    def __call__(self, x: torch.Tensor, rows: slice = slice(None)) -> torch.Tensor:
-        """``rows`` picks the agents: x then holds only theirs (evaluation of one agent)."""
+    def __call__(self, x: torch.Tensor, rows: Rows = slice(None)) -> torch.Tensor:
+        """``rows`` picks the agents (a slice, or their indices): x then holds only theirs."""
         last = len(self.weights) - 1
         for j, (w, b) in enumerate(zip(self.weights, self.biases, strict=True)):
             x = torch.baddbmm(b[rows], x, w[rows])
@@ -98,7 +104,7 @@ class StackedActor:
         self.body = StackedMLP([list(ls) for ls in zip(*map(_linears, actors), strict=True)])
         self.mid, self.half = actors[0].act_mid, actors[0].act_half
 
-    def __call__(self, obs: torch.Tensor, rows: slice = slice(None)) -> torch.Tensor:
+    def __call__(self, obs: torch.Tensor, rows: Rows = slice(None)) -> torch.Tensor:
         return self.mid + self.half * torch.tanh(self.body(obs, rows))
 
     def parameters(self) -> list[torch.nn.Parameter]:
@@ -113,7 +119,7 @@ class StackedCritic:
         self.state = StackedMLP(layers[:1], relu_last=True) if action_layer == 2 else None
         self.joint = StackedMLP(layers[1:] if action_layer == 2 else layers)
 
-    def __call__(self, obs: torch.Tensor, act: torch.Tensor, rows: slice = slice(None)):
+    def __call__(self, obs: torch.Tensor, act: torch.Tensor, rows: Rows = slice(None)):
         features = self.state(obs, rows) if self.state else obs
         return self.joint(torch.cat([features, act], dim=-1), rows).squeeze(-1)
 
@@ -201,7 +207,7 @@ class BatchedLearner:
 
 
 class _OneAgent:
-    """Agent k of a batch, as ``evaluation.evaluate`` reads an agent (its networks alone)."""
+    """Agent k of a batch, as ``evaluation.summarise`` reads an agent (its networks alone)."""
 
     def __init__(self, learner: BatchedLearner, k: int) -> None:
         self.learner, self.rows = learner, slice(k, k + 1)
@@ -264,25 +270,28 @@ class BatchedDDPG:
         self.gammas = np.array([c.gamma for c in configs])
         self.max_abs_reward = np.ones(len(configs))  # each agent's largest |r| (the Trainer's)
         self.config, self.steps, self.wall_s = configs[0], 0, 0.0
-        self._to_evaluate: list[int] = []  # agents whose evaluation at ``steps`` is still due
+        self._rollout: GreedyRollout | None = None  # the evaluation under way, if any
+        self._evaluated: list[int] = []  # the agents it evaluates
         self._eval_wall_s = 0.0  # the training time their evaluation rows record
+        self.eval_steps = 0  # time steps of evaluation rollouts so far (each a unit of work)
 
     @property
     def evaluating(self) -> bool:
-        """Whether some agent's evaluation at ``steps`` is still to do (``run`` does it first)."""
-        return bool(self._to_evaluate)
+        """Whether an evaluation at ``steps`` is still under way (``run`` finishes it first)."""
+        return self._rollout is not None
 
     def run(self, steps: int, deadline: float = math.inf) -> int:
         """Up to ``steps`` env steps of every agent, each followed by their updates, and every
-        ``eval_every`` steps their evaluations, one agent at a time. ``deadline`` (a
-        ``time.perf_counter()``) is checked after each env step and each agent's
-        evaluation: a call that reaches it returns, and the next goes on where it stopped.
-        Returns the env steps done."""
+        ``eval_every`` steps the evaluation of every agent that has not diverged: all
+        their greedy episodes as one rollout, one forward pass of every agent per time
+        step. ``deadline`` (a ``time.perf_counter()``) is checked after each env step and
+        each time step of an evaluation: a call that reaches it returns, and the next goes
+        on where it stopped. Returns the env steps done."""
         began, done = time.perf_counter(), 0
         try:
-            while self._to_evaluate or done < steps:
-                if self._to_evaluate:
-                    self._evaluate(self._to_evaluate.pop(0))
+            while self._rollout is not None or done < steps:
+                if self._rollout is not None:
+                    self._evaluation_step()
                 else:
                     self._step()
                     done += 1
@@ -296,7 +305,33 @@ class BatchedDDPG:
 
     def _begin_evaluation(self, began: float) -> None:
         self._eval_wall_s = self.wall_s + time.perf_counter() - began  # training time so far
-        self._to_evaluate = [k for k, run in enumerate(self.runs) if run.diverged_at is None]
+        agents = [k for k, run in enumerate(self.runs) if run.diverged_at is None]
+        if not agents:
+            return
+        envs = [env for k in agents for env in self.eval_envs[k]]
+        act = partial(self._greedy, torch.tensor(agents))
+        self._rollout = GreedyRollout(act, envs, starts=len(self.eval_envs[0]))
+        self._evaluated = agents
+
+    @torch.no_grad()
+    def _greedy(self, agents: torch.Tensor, obs: np.ndarray, rows: np.ndarray) -> np.ndarray:
+        """mu[k](s) of every (agent k, start) of an evaluation; the rows still playing."""
+        x = torch.as_tensor(obs, dtype=torch.float32).view(len(agents), -1, obs.shape[-1])
+        return self.learner.actor(x, agents).flatten(0, 1).numpy()[rows]
+
+    def _evaluation_step(self) -> None:
+        """One time step of the evaluation; at its end, every evaluated agent's row."""
+        rollout = self._rollout
+        rollout.step()
+        self.eval_steps += 1
+        if not rollout.done:
+            return
+        self._rollout, starts = None, len(self.eval_envs[0])
+        for i, k in enumerate(self._evaluated):
+            run, episodes = self.runs[k], slice(i * starts, (i + 1) * starts)
+            results = summarise(_OneAgent(self.learner, k), rollout.traces[episodes],
+                                rollout.cuts[episodes], run.config.gamma)  # fmt: skip
+            run.evals.append(row(self.steps, *results) | {"wall_s": self._eval_wall_s})
 
     def _step(self) -> None:
         """Algorithm 1's inner loop for every agent: act, execute, store, learn."""
@@ -330,8 +365,3 @@ class BatchedDDPG:
         for k, why in problems(stats, limits, self.steps).items():
             if self.runs[k].diverged_at is None:
                 self.runs[k].diverged_at, self.runs[k].reason = self.steps, why
-
-    def _evaluate(self, k: int) -> None:
-        run = self.runs[k]
-        row = evaluate(_OneAgent(self.learner, k), self.eval_envs[k], run.config.gamma, self.steps)
-        run.evals.append(row | {"wall_s": self._eval_wall_s})

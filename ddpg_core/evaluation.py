@@ -10,7 +10,7 @@ registered in the environment's spec.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING, Any
 
 import gymnasium as gym
@@ -54,7 +54,63 @@ def run_greedy_episodes(
     critic's value of the last state, as the critic's own target does). ``watch``, a list,
     receives the physical state of the first env's episode at every step (for a replay).
     """
-    traces, cuts = _play_greedy(agent, envs, watch)
+    rollout = GreedyRollout(lambda obs, rows: agent.act_batch(obs[rows]), envs, watch=watch)
+    while not rollout.done:
+        rollout.step()
+    return summarise(agent, rollout.traces, rollout.cuts, gamma)
+
+
+class GreedyRollout:
+    """Greedy episodes from the evaluation starts, one per env, all envs stepped in
+    lockstep as one (``envs.vector``: the pendulums as arrays), a time step per ``step()``,
+    so that a job can stop between two steps (at its deadline) and go on.
+
+    ``act(obs, rows)`` gives the greedy actions of the envs ``rows`` (those still playing)
+    from every env's observation ``obs``: one agent's batched act, or the batched engine's
+    for K agents at once (env i of agent k at row k E + i, ``starts`` = E). Env i of each
+    agent starts from ``EVAL_SEED + i``. When ``done``, ``traces[i]`` holds env i's
+    episode as (s_t, a_t, r_t) and ``cuts[i]`` the state where a time limit cut it (None
+    where it terminated). ``watch``: as ``run_greedy_episodes``.
+    """
+
+    def __init__(
+        self, act: Callable[[np.ndarray, np.ndarray], np.ndarray], envs: Sequence[gym.Env],
+        starts: int | None = None, watch: list | None = None,
+    ) -> None:  # fmt: skip
+        starts = starts or len(envs)
+        self.vector = as_vector(envs, [EVAL_SEED + i % starts for i in range(len(envs))])
+        self.act, self.watch = act, watch
+        self.obs = self.vector.reset()
+        self.traces: list[list[tuple[Any, Any, float]]] = [[] for _ in envs]
+        self.cuts: list[Any] = [None] * len(envs)
+        self.active = np.arange(len(envs))
+        if watch is not None:
+            watch.append(self.vector.physical_state(0))
+
+    @property
+    def done(self) -> bool:
+        return not self.active.size
+
+    def step(self) -> None:
+        """One greedy action and one env step of every env still playing."""
+        active = self.active
+        actions = self.act(self.obs, active)
+        next_obs, rewards, terminated, truncated = self.vector.step(actions, active)
+        for j, i in enumerate(active):
+            self.traces[i].append((self.obs[i], actions[j], float(rewards[j])))
+            if truncated[j] and not terminated[j]:
+                self.cuts[i] = next_obs[j]
+        self.obs = self.obs.copy()
+        self.obs[active] = next_obs
+        if self.watch is not None and active[0] == 0:
+            self.watch.append(self.vector.physical_state(0))
+        self.active = active[~(terminated | truncated)]
+
+
+def summarise(
+    agent: Agent, traces: list[list], cuts: list, gamma: float
+) -> tuple[list[float], float, float]:
+    """``run_greedy_episodes``' three results from one agent's finished episodes."""
     returns = [sum(r for *_, r in t) for t in traces]
     states = np.stack([s for t in traces for s, _, _ in t])
     actions = np.stack([a for t in traces for _, a, _ in t])
@@ -64,34 +120,6 @@ def run_greedy_episodes(
         discounted_returns([r for *_, r in t], gamma, v) for t, v in zip(traces, tails, strict=True)
     ]
     return returns, q_pred, float(np.mean(np.concatenate(to_go)))
-
-
-def _play_greedy(
-    agent: Agent, envs: list[gym.Env], watch: list | None = None
-) -> tuple[list[list], list]:
-    """Every env's episode as (s_t, a_t, r_t) triples, and the state where a time limit cut
-    it (None where it terminated). The envs step in lockstep, as one (``envs.vector``: the
-    pendulums as arrays): one batched act and one step of the envs still playing."""
-    vector = as_vector(envs, [EVAL_SEED + i for i in range(len(envs))])
-    obs = vector.reset()
-    if watch is not None:
-        watch.append(vector.physical_state(0))
-    traces: list[list[tuple[Any, Any, float]]] = [[] for _ in envs]
-    cuts: list[Any] = [None] * len(envs)
-    active = np.arange(len(envs))
-    while active.size:
-        actions = agent.act_batch(obs[active])
-        next_obs, rewards, terminated, truncated = vector.step(actions, active)
-        for j, i in enumerate(active):
-            traces[i].append((obs[i], actions[j], float(rewards[j])))
-            if truncated[j] and not terminated[j]:
-                cuts[i] = next_obs[j]
-        obs = obs.copy()
-        obs[active] = next_obs
-        if watch is not None and active[0] == 0:
-            watch.append(vector.physical_state(0))
-        active = active[~(terminated | truncated)]
-    return traces, cuts
 
 
 def _greedy_values(agent: Agent, states: list[Any]) -> list[float]:
@@ -109,7 +137,11 @@ def evaluate(
 ) -> dict[str, float]:
     """One evaluation row: mean and spread of the greedy returns, the critic against them
     (``watch``: as ``run_greedy_episodes``)."""
-    returns, q_pred, mc = run_greedy_episodes(agent, envs, gamma, watch)
+    return row(step, *run_greedy_episodes(agent, envs, gamma, watch))
+
+
+def row(step: int, returns: list[float], q_pred: float, mc: float) -> dict[str, float]:
+    """An evaluation row of the History from ``run_greedy_episodes``' results at ``step``."""
     return {
         "step": step,
         "return_mean": float(np.mean(returns)),

@@ -9,8 +9,10 @@ import torch
 
 from ddpg_core.agents import get_algo
 from ddpg_core.agents.ddpg import DDPGAgent
-from ddpg_core.batched import BatchedDDPG, BatchedLearner
+from ddpg_core.batched import BatchedDDPG, BatchedLearner, _OneAgent
 from ddpg_core.buffers import Batch
+from ddpg_core.envs import BALANCE_ID
+from ddpg_core.evaluation import evaluate
 
 OBS = gym.spaces.Box(-8.0, 8.0, (3,), np.float32)
 ACT = gym.spaces.Box(-2.0, 2.0, (1,), np.float32)
@@ -91,3 +93,19 @@ def test_a_batch_trains_and_evaluates_every_agent_and_same_seeds_give_same_numbe
     assert first.replay.size.tolist() == [700, 1, 300]  # no replay: room for the last step
     returns = [e["return_mean"] for run in first.runs for e in run.evals]
     assert len(set(returns)) == len(returns)  # three different agents
+
+
+@pytest.mark.parametrize("env_id", ["Pendulum-v1", BALANCE_ID])
+def test_one_rollout_evaluates_every_agent_as_its_own_evaluation_would(env_id):
+    """K agents' greedy episodes step as one vector env (cart-poles: some end early); each
+    agent's row is what evaluating it alone, on its own starts, gives."""
+    configs = [get_algo("ddpg").config(learning_starts=50, **c) for c in CHANGES[:3]]
+    engine = BatchedDDPG(configs, [0, 1, 2], env_id, eval_every=100, eval_episodes=3)
+    engine.run(100)
+    assert not engine.evaluating and engine.eval_steps > 0
+    for k, run in enumerate(engine.runs):
+        alone = evaluate(_OneAgent(engine.learner, k), engine.eval_envs[k], run.config.gamma, 100)
+        got = {key: v for key, v in run.evals[-1].items() if key != "wall_s"}
+        assert got == pytest.approx(alone, rel=1e-5, abs=1e-4)
+    returns = [run.evals[-1]["return_mean"] for run in engine.runs]
+    assert len(set(returns)) == len(returns)  # each agent played with its own actor

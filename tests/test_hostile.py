@@ -211,17 +211,17 @@ def test_the_compare_pages_own_largest_settings_fit_a_learners_limits():
 
 def _work(comparison: Comparison) -> int:
     """Batches built, env steps of every batch (one per batched step, one per single
-    trainer's step) and evaluations of every batched agent so far."""
+    trainer's step) and time steps of every batch's evaluations so far."""
     total = len(comparison._groups)
     for group in comparison._groups:
         if hasattr(group, "engine"):
-            total += group.engine.steps + sum(len(r.evals) for r in group.engine.runs)
+            total += group.engine.steps + group.engine.eval_steps
         else:
             total += sum(t.steps for t in group.trainers)
     return total
 
 
-def test_a_comparison_checks_its_deadline_after_every_env_step_and_evaluation():
+def test_a_comparison_checks_its_deadline_after_every_env_step_and_evaluation_step():
     spec = ComparisonSpec("Pendulum-v1", ("ddpg", "batch_norm=true"), seeds=2, steps=4,
                           eval_every=2, eval_episodes=1)  # fmt: skip
     comparison, done = Comparison(spec), []
