@@ -30,10 +30,10 @@ and evaluation rows (``evaluation.summarise``, as the Trainer's). The evaluation
 K agents is one rollout (``evaluation.GreedyRollout``): their K x E greedy episodes step
 as one vector env, with one forward pass of every actor per time step.
 
-Shared by the agents of a batch: network sizes, learning rates, weight decay, minibatch size N, warm-up steps and
-updates per step. Variants that differ in those run as separate batches
-(``ddpg_core.compare``); batch normalisation (``batch_norm=True``), which this engine does
-not stack, runs as single agents.
+Shared by the agents of a batch: network sizes, learning rates, weight decay, minibatch
+size N, warm-up steps and updates per step. Variants that differ in those run as separate
+batches (``ddpg_core.compare``); batch normalisation (``batch_norm=True``), which this
+engine does not stack (``stacks``), runs as single agents.
 """
 
 from __future__ import annotations
@@ -62,6 +62,15 @@ SHARED = (
     "hidden_sizes", "critic_action_layer", "batch_norm", "actor_lr", "critic_lr",
     "critic_weight_decay", "batch_size", "learning_starts", "updates_per_step",
 )  # fmt: skip
+
+
+MAX_BATCH = 20  # agents per batch at most: the largest K measured (BENCHMARKS.md)
+
+
+def stacks(config: DDPGConfig) -> bool:
+    """Whether this engine can train an agent of ``config`` (it does not stack batch
+    normalisation)."""
+    return not config.batch_norm
 
 
 def batch_key(config: DDPGConfig) -> tuple:
@@ -135,7 +144,7 @@ class BatchedLearner:
         if len({batch_key(c) for c in configs}) != 1:
             raise ValueError(f"the agents of one batch must share {', '.join(SHARED)}")
         first = configs[0]
-        if first.batch_norm:
+        if not stacks(first):
             raise ValueError("the batched engine does not stack batch normalisation")
         self.configs = configs
         layer = first.critic_action_layer

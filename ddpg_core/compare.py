@@ -31,7 +31,7 @@ from typing import Any, ClassVar
 
 from ddpg_core.agents import get_algo
 from ddpg_core.agents.ddpg import DDPGConfig, preset_for
-from ddpg_core.batched import BatchedDDPG, batch_key
+from ddpg_core.batched import MAX_BATCH, BatchedDDPG, batch_key, stacks
 from ddpg_core.config import ConfigError, parse_overrides, to_dict
 from ddpg_core.evaluation import first_solved, solve_threshold
 from ddpg_core.limits import check_comparison
@@ -298,9 +298,6 @@ class _Singles:
             yield member, t.history.evals, t.steps if t.diverged else None
 
 
-MAX_BATCH = 20  # agents per batch at most: the largest K measured (BENCHMARKS.md)
-
-
 def member_groups(spec: ComparisonSpec, variants: list[Variant]) -> list[list[Key]]:
     """The agents of each batch: those that share a batch key, ``MAX_BATCH`` at a time.
     The local engine and Ray train the same batches, so they give the same numbers."""
@@ -315,7 +312,7 @@ def member_groups(spec: ComparisonSpec, variants: list[Variant]) -> list[list[Ke
 def _group(spec: ComparisonSpec, variants: list[Variant], members: list[Key]):
     """One batch (or single Trainers, for batch normalisation) for ``members``."""
     configs = [variants[v].config for v, _ in members]
-    kind = _Singles if configs[0].batch_norm else _Batch
+    kind = _Batch if stacks(configs[0]) else _Singles
     return kind(members, configs, spec)
 
 

@@ -27,7 +27,7 @@ def test_a_run_trained_before_in_this_process_is_not_trained_again(monkeypatch):
     from ddpg_core.experiments import arms
 
     opened, real = [], arms._open
-    monkeypatch.setattr(arms, "_open", lambda *args: opened.append(args[1]) or real(*args))
+    monkeypatch.setattr(arms, "_open", lambda *args: opened.append(_seeds(args[1])) or real(*args))
     monkeypatch.setattr(arms, "_TRAINED", {})
     arm = arms.Arm("short", "ddpg", dict(learning_starts=50, batch_size=16))
     same = arms.Arm(
@@ -39,7 +39,7 @@ def test_a_run_trained_before_in_this_process_is_not_trained_again(monkeypatch):
     again = arms.train_arms(
         [same, other], (0, 1), 100, lambda f, _: fractions[1].append(f), eval_every=50
     )
-    assert opened == [0, 1, 0, 1]  # seeds 0 and 1 of arm, then of other; same's came from arm's
+    assert opened == [[0, 1], [0, 1]]  # a batch of arm's seeds, then other's; same's: arm's
     assert again[same.label] == first[arm.label]
     assert again[other.label] != first[arm.label]
     for each_call in fractions:
@@ -47,16 +47,46 @@ def test_a_run_trained_before_in_this_process_is_not_trained_again(monkeypatch):
     assert fractions[1][0] >= 0.5  # half of the second call's runs were trained before
 
 
-def test_runs_train_in_the_workers_as_they_would_train_here(monkeypatch):
+def _seeds(members) -> list[int]:
+    return [seed for _, seed in members]
+
+
+@pytest.mark.parametrize("algo", ["ddpg", "qlearning"])
+def test_runs_train_in_the_workers_as_they_would_train_here(monkeypatch, algo):
+    """DDPG's runs in a batch of the batched engine (ArmBatch), others alone (ArmRun)."""
     from ddpg_core.experiments import arms
 
     monkeypatch.setattr(arms, "_TRAINED", {})
+    changes = dict(learning_starts=50, batch_size=16) if algo == "ddpg" else {}
+    arm = arms.Arm("short", algo, changes)
+    worker_runs = arms.train_arms([arm], (3, 4), 150, lambda f, _: None, eval_every=50)["short"]
+    config = get_algo(algo).config(**changes)
+    if algo == "ddpg":
+        here = [arms.ArmBatch([(arm, 3), (arm, 4)], 150, 50, 5, False, [config] * 2)]
+    else:
+        here = [arms.ArmRun(arm, seed, 150, 50, 5, False, config) for seed in (3, 4)]
+    for job in here:
+        while job.run(budget_s=0.01):
+            pass
+    assert worker_runs == [run for job in here for run in job.results]
+    assert [run.steps for run in worker_runs] == [150, 150]
+    assert [len(run.last_eval) for run in worker_runs] == [5, 5]  # no wall-clock time
+
+
+def test_a_batch_ends_each_run_at_its_first_solved_evaluation_and_stops_when_all_have(monkeypatch):
+    from ddpg_core.evaluation import first_reaching
+    from ddpg_core.experiments import arms
+
+    # every evaluation counts as solved when the line is -1e9: each run ends at its first
+    monkeypatch.setattr(arms, "first_solved", lambda evals, env_id: first_reaching(evals, -1e9))
     arm = arms.Arm("short", "ddpg", dict(learning_starts=50, batch_size=16))
-    [worker_run] = arms.train_arms([arm], (3,), 150, lambda f, _: None, eval_every=50)["short"]
-    here = arms.ArmRun(arm, 3, 150, 50, 5, False, get_algo("ddpg").config(**arm.changes))
-    while here.run(budget_s=0.01):
+    config = get_algo("ddpg").config(**arm.changes)
+    job = arms.ArmBatch([(arm, 0), (arm, 1)], 1_000, 100, 2, True, [config] * 2)
+    while job.run(budget_s=0.05):
         pass
-    assert worker_run == here.result and worker_run.steps == 150
+    assert job.engine.steps == 100  # it stopped once both had ended, not at 1,000 steps
+    assert [(r.steps, r.solved_step, r.diverged) for r in job.results] == [(100, 100, False)] * 2
+    assert job.progress == [1_000, 1_000]
 
 
 def test_a_run_that_fails_in_its_worker_stops_the_experiment_with_its_message(monkeypatch):
@@ -72,7 +102,7 @@ def test_learners_who_run_the_same_experiment_at_once_wait_for_the_same_runs(mon
     from ddpg_core.experiments import arms
 
     opened, real = [], arms._open
-    monkeypatch.setattr(arms, "_open", lambda *args: opened.append(args[1]) or real(*args))
+    monkeypatch.setattr(arms, "_open", lambda *args: opened.append(_seeds(args[1])) or real(*args))
     monkeypatch.setattr(arms, "_TRAINED", {})
     arm = arms.Arm("short", "ddpg", dict(learning_starts=50, batch_size=16))
     results: dict[str, dict] = {}
@@ -88,5 +118,5 @@ def test_learners_who_run_the_same_experiment_at_once_wait_for_the_same_runs(mon
     assert arms._FLIGHTS and not arms._TRAINED  # the first learner's run trains now
     learner("second")
     first.join(timeout=120)
-    assert opened == [0] and results["first"] == results["second"]
+    assert opened == [[0]] and results["first"] == results["second"]
     assert not arms._FLIGHTS  # the last to leave closed the run

@@ -51,7 +51,7 @@ from ddpg_core.checkpoint import (
 )
 from ddpg_core.compare import Comparison, ComparisonSpec
 from ddpg_core.config import ConfigError
-from ddpg_core.experiments.arms import Arm, ArmRun
+from ddpg_core.experiments.arms import Arm, ArmBatch, ArmRun
 from ddpg_core.pool import Pool, WorkerGoneError
 from ddpg_core.trainer import Trainer, recipe
 from tests import hostile_jobs
@@ -235,9 +235,11 @@ def test_a_comparison_checks_its_deadline_after_every_env_step_and_evaluation_st
 def test_every_job_does_one_env_step_when_its_budget_is_spent():
     trainer_job = snapshot.TrainerJob(QLEARN(get_algo("qlearning").config()))
     arm = ArmRun(Arm("q", "qlearning"), 0, 100, 50, 1, False, get_algo("qlearning").config())
+    batch = ArmBatch([(Arm("d", "ddpg"), 0), (Arm("d", "ddpg"), 1)], 100, 50, 1, False,
+                     [get_algo("ddpg").config()] * 2)  # fmt: skip
     planner = planning.PlannerJob([planning.Episode(planning.MPCConfig("random", 5, 10))])
     jobs = ((trainer_job, lambda: trainer_job.trainer.steps), (arm, lambda: arm.trainer.steps),
-            (planner, lambda: planner._run.steps))  # fmt: skip
+            (batch, lambda: batch.engine.steps), (planner, lambda: planner._run.steps))  # fmt: skip
     for job, steps in jobs:
         assert job.run(0.0) == 1 and steps() == 1
         assert job.run(0.0) == 1 and steps() == 2

@@ -1,8 +1,10 @@
 """Train a few variants ("arms") of an algorithm over a few seeds, and say what they did.
 
 Most experiments compare a lesson's default with one change, over the same seeds:
-``train_arms`` runs every (arm, seed) with the ordinary ``Trainer`` and evaluation, and
-the helpers below turn the runs into the sentences and table rows a ``Result`` shows.
+``train_arms`` runs every (arm, seed), DDPG's arms together on the batched engine
+(``ArmBatch``) and the other algorithms' with the ordinary ``Trainer`` (``ArmRun``), both
+evaluating as the Trainer does, and the helpers below turn the runs into the sentences and
+table rows a ``Result`` shows.
 
 The runs train side by side in the worker processes of ``ddpg_core.pool``, as jobs that
 take turns with the class's live trainers; the caller (the web server's process, when a
@@ -20,7 +22,8 @@ from functools import partial
 from typing import Any
 
 from ddpg_core.agents import get_algo
-from ddpg_core.evaluation import solve_threshold
+from ddpg_core.batched import MAX_BATCH, AgentRun, BatchedDDPG, batch_key, stacks
+from ddpg_core.evaluation import first_solved, solve_threshold
 from ddpg_core.experiments import Progress
 from ddpg_core.pool import RemoteRun, default_pool
 from ddpg_core.trainer import Trainer
@@ -56,28 +59,32 @@ class SeedRun:
 #: A run is seeded, so the same key gives the same SeedRun: a lesson's default arm, shared
 #: by several of its experiments and by every learner of a class on one server, trains once.
 _TRAINED: dict[tuple, SeedRun] = {}
+Member = tuple[Arm, int]  # an (arm, seed) run
 
 
 @dataclass
 class _Flight:
-    """A run training for one or more callers: when a class presses the same experiment at
-    once, every learner waits for the same runs, trained once. The first caller opens the
-    run (``ready`` is set once it has, or failed to)."""
+    """One worker job training runs (``keys``, of ``_TRAINED``) for one or more callers:
+    when a class presses the same experiment at once, every learner waits for the same
+    runs, trained once. The first caller opens the job (``ready`` is set once it has, or
+    failed to)."""
 
+    keys: list[tuple]
+    name: str = ""  # its runs, by arm and seed ("τ = 1, seeds 0, 1 and 2")
     ready: threading.Event = field(default_factory=threading.Event)
     run: RemoteRun | None = None
     error: Exception | None = None
     waiters: int = 1
 
 
-_FLIGHTS: dict[tuple, _Flight] = {}  # by the key of _TRAINED
+_FLIGHTS: dict[tuple, _Flight] = {}  # each key of _TRAINED being trained, to its flight
 _FLIGHTS_LOCK = threading.Lock()  # the web server runs each session's script in a thread
 
 
 class ArmRun:
     """One (arm, seed) run as a worker's job (``ddpg_core.pool``): ``Trainer.train`` for
     ``steps``, stopping at a divergence or (with ``stop_when_solved``) at its first solved
-    evaluation; ``result`` is then its SeedRun."""
+    evaluation; ``results`` is then its SeedRun, alone in a list."""
 
     def __init__(self, arm: Arm, seed: int, steps: int, eval_every: int, eval_episodes: int,
                  stop_when_solved: bool, config: Any) -> None:  # fmt: skip
@@ -85,24 +92,84 @@ class ArmRun:
                                eval_episodes=eval_episodes)  # fmt: skip
         self.steps = steps
         self.until_return = solve_threshold(arm.env_id) if stop_when_solved else None
-        self.result: SeedRun | None = None
+        self.results: list[SeedRun] | None = None
+
+    @property
+    def progress(self) -> list[int]:
+        """The env steps trained so far."""
+        return [self.trainer.steps]
 
     def run(self, budget_s: float) -> int:
         """Train for about ``budget_s`` seconds, up to the next evaluation; 0 once finished."""
-        if self.result is not None:
+        if self.results is not None:
             return 0
         trainer, before = self.trainer, self.trainer.steps
         if trainer.train(self.steps, until_return=self.until_return, budget_s=budget_s):
-            self.result = _seed_run(trainer)
+            evals = trainer.history.evals
+            self.results = [_seed_run(trainer.seed, trainer.steps, evals, trainer.solved_eval(),
+                                      trainer.diverged)]  # fmt: skip
         return max(trainer.steps - before, 1)
 
     def pause(self) -> None:
         """Nothing to do: an experiment's runs are not paused by a page."""
 
 
-def arm_snapshot(job: ArmRun, since: Any) -> dict[str, Any]:
-    """What the caller needs of a job: its steps so far, and its SeedRun once finished."""
-    return {"steps": job.trainer.steps, "result": job.result}
+class ArmBatch:
+    """DDPG (arm, seed) runs whose configs share a batch key, as one job of the batched
+    engine (``ddpg_core.batched``, one ``BatchedDDPG``): the same SeedRuns as ``ArmRun``'s,
+    one per member. With ``stop_when_solved`` a run ends at its first solved evaluation,
+    while the engine trains on until every agent has solved or diverged: no agent's
+    numbers depend on another's, so what it does after its end changes nothing."""
+
+    def __init__(self, members: Sequence[Member], steps: int, eval_every: int,
+                 eval_episodes: int, stop_when_solved: bool, configs: list) -> None:  # fmt: skip
+        self.env_id = members[0][0].env_id
+        self.engine = BatchedDDPG(configs, [seed for _, seed in members], self.env_id,
+                                  eval_every=eval_every, eval_episodes=eval_episodes,
+                                  max_steps=steps)  # fmt: skip
+        self.steps, self.stop = steps, stop_when_solved
+        self.results: list[SeedRun] | None = None
+
+    @property
+    def progress(self) -> list[int]:
+        """Each member's env steps so far (all of them, once its run has ended)."""
+        return [self.steps if self._end(run) else self.engine.steps for run in self.engine.runs]
+
+    def run(self, budget_s: float) -> int:
+        """Train every agent for about ``budget_s`` seconds, up to the next evaluation; 0 once
+        every run has ended."""
+        if self.results is not None:
+            return 0
+        engine, before = self.engine, self.engine.steps
+        ended = all(self._end(run) for run in engine.runs)
+        to_eval = engine.eval_every - engine.steps % engine.eval_every
+        left = 0 if ended or engine.evaluating else min(self.steps - engine.steps, to_eval)
+        engine.run(left, time.perf_counter() + budget_s)
+        if not engine.evaluating and (ended or engine.steps >= self.steps):
+            self.results = [self._seed_run(run) for run in engine.runs]
+        return max(engine.steps - before, 1)
+
+    def _end(self, run: AgentRun) -> int | None:
+        """The step where agent ``run``'s run ended: its divergence, or its first solved
+        evaluation (with ``stop_when_solved``); None while it goes on."""
+        solved = first_solved(run.evals, self.env_id) if self.stop else None
+        return solved["step"] if solved else run.diverged_at
+
+    def _seed_run(self, run: AgentRun) -> SeedRun:
+        end = self._end(run)
+        evals = [e for e in run.evals if end is None or e["step"] <= end]
+        solved = first_solved(evals, self.env_id)
+        return _seed_run(run.seed, end or self.steps, evals, solved,
+                         run.diverged_at is not None and solved is None)  # fmt: skip
+
+    def pause(self) -> None:
+        """Nothing to do: an experiment's runs are not paused by a page."""
+
+
+def arm_snapshot(job: ArmRun | ArmBatch, since: Any) -> dict[str, Any]:
+    """What the caller needs of a job: each member's steps so far, and its SeedRuns once
+    finished."""
+    return {"steps": job.progress, "results": job.results}
 
 
 def train_arms(
@@ -117,24 +184,31 @@ def train_arms(
 ) -> dict[str, list[SeedRun]]:
     """Train every arm on every seed for ``steps`` env steps (evaluating every
     ``eval_every``); with ``stop_when_solved`` a run stops at its first solved evaluation.
-    A run trained before in this process with the same settings is not trained again, and
-    one training now for another caller is waited for, not started twice.
-    ``RuntimeError`` (with the worker's message) if a run fails."""
+    DDPG arms that the batched engine can stack train as one job per batch (``_jobs``),
+    every other run as a job of its own. A run trained before in this process with the
+    same settings is not trained again, and one training now for another caller is waited
+    for, not started twice. ``RuntimeError`` (with the worker's message) if a run fails."""
     options = (steps, eval_every, eval_episodes, stop_when_solved)
     wanted = [(arm, seed, (_settings(arm), seed, *options)) for arm in arms for seed in seeds]
     todo = {key: (arm, seed) for arm, seed, key in wanted if key not in _TRAINED}
-    runs: dict[tuple, RemoteRun] = {}
+    flights: list[_Flight] = []
     try:
-        for key, (arm, seed) in todo.items():
-            run = _join(key, arm, seed, options)
-            if run is not None:
-                runs[key] = run
-        names = {key: f"{arm.label}, seed {seed}" for key, (arm, seed) in todo.items()}
-        trained_before, total = (len(wanted) - len(runs)) * steps, len(wanted) * steps
-        _wait(runs, names, steps, lambda done, now: progress((trained_before + done) / total, now))
+        for keys in _jobs(todo):
+            joined, new = _enter(keys)
+            flights += joined if new is None else [*joined, new]
+            if new is not None:  # opened outside the lock: a worker answers between chunks
+                members = [todo[key] for key in new.keys]
+                new.name = _names(members)
+                _open(new, members, options)
+        for flight in flights:
+            flight.ready.wait()
+            if flight.run is None:
+                raise RuntimeError(str(flight.error or "the run could not start"))
+        keys, total = [key for *_, key in wanted], len(wanted) * steps
+        _wait(flights, keys, steps, lambda done, now: progress(done / total, now))
     finally:
-        for key in runs:
-            _leave(key)
+        for flight in flights:
+            _leave(flight)
     out: dict[str, list[SeedRun]] = {}
     for arm, _, key in wanted:
         out.setdefault(arm.label, []).append(_TRAINED[key])
@@ -142,74 +216,100 @@ def train_arms(
     return out
 
 
-def _join(key: tuple, arm: Arm, seed: int, options: tuple) -> RemoteRun | None:
-    """The run of ``key`` to wait for: one training now for another caller, or a new one
-    (None if it has finished meanwhile: its SeedRun is in ``_TRAINED``)."""
+def _jobs(todo: dict[tuple, Member]) -> list[list[tuple]]:
+    """The keys of ``todo`` each job trains: DDPG arms whose configs the batched engine
+    stacks, one job per batch key and env (``MAX_BATCH`` agents at most); any other run
+    alone."""
+    groups: dict[tuple, list[tuple]] = {}
+    for key, (arm, _) in todo.items():
+        config = _config(arm)  # a bad arm fails here
+        batched = arm.algo == "ddpg" and stacks(config)
+        groups.setdefault((batch_key(config), arm.env_id) if batched else key, []).append(key)
+    return [keys[i : i + MAX_BATCH] for keys in groups.values()
+            for i in range(0, len(keys), MAX_BATCH)]  # fmt: skip
+
+
+def _enter(keys: list[tuple]) -> tuple[list[_Flight], _Flight | None]:
+    """Wait for ``keys``: the flights already training some of them, joined, and a new
+    flight for the others (None if there are none), for the caller to open."""
     with _FLIGHTS_LOCK:
-        if key in _TRAINED:
-            return None
-        flight = _FLIGHTS.get(key)
-        first = flight is None
-        if first:
-            flight = _FLIGHTS[key] = _Flight()
-        else:
+        keys = [key for key in keys if key not in _TRAINED]
+        joined = list({id(f): f for key in keys if (f := _FLIGHTS.get(key))}.values())
+        for flight in joined:
             flight.waiters += 1
-    if first:  # opened outside the lock: a worker answers only between its chunks
-        try:
-            flight.run = _open(arm, seed, options)
-        except Exception as err:
-            flight.error = err
-        finally:
-            flight.ready.set()
-    flight.ready.wait()
-    if flight.run is None:
-        _leave(key)
-        raise RuntimeError(str(flight.error or "the run could not start")) from flight.error
-    return flight.run
+        rest = [key for key in keys if key not in _FLIGHTS]
+        new = _Flight(rest) if rest else None
+        _FLIGHTS.update(dict.fromkeys(rest, new))
+    return joined, new
 
 
-def _leave(key: tuple) -> None:
-    """Stop waiting for the run of ``key``; the last to leave closes it."""
+def _leave(flight: _Flight) -> None:
+    """Stop waiting for ``flight``; the last to leave closes its job."""
     with _FLIGHTS_LOCK:
-        flight = _FLIGHTS[key]
         flight.waiters -= 1
         if flight.waiters:
             return
-        del _FLIGHTS[key]
+        for key in flight.keys:
+            del _FLIGHTS[key]
     if flight.run is not None:
         flight.run.close()
 
 
-def _open(arm: Arm, seed: int, options: tuple) -> RemoteRun:
-    config = get_algo(arm.algo).config(arm.preset, **arm.changes)  # a bad arm fails here
-    run = default_pool().open(partial(ArmRun, arm, seed, *options), config, arm_snapshot)
+def _open(flight: _Flight, members: list[Member], options: tuple) -> None:
+    """Start ``flight``'s job in a worker: ``ArmBatch`` for DDPG runs, else ``ArmRun``."""
     try:
-        run.call("start")
-    except BaseException:
-        run.close()
-        raise
-    return run
+        configs = [_config(arm) for arm, _ in members]
+        if members[0][0].algo == "ddpg" and stacks(configs[0]):
+            build, config = partial(ArmBatch, members, *options), configs
+        else:
+            build, config = partial(ArmRun, *members[0], *options), configs[0]
+        flight.run = default_pool().open(build, config, arm_snapshot)
+        flight.run.call("start")
+    except Exception as err:
+        flight.error = err
+        if flight.run is not None:
+            flight.run.close()
+            flight.run = None
+    finally:
+        flight.ready.set()
 
 
-def _wait(runs: dict[tuple, RemoteRun], names: dict[tuple, str], steps: int,
+def _config(arm: Arm) -> Any:
+    return get_algo(arm.algo).config(arm.preset, **arm.changes)
+
+
+def _wait(flights: list[_Flight], wanted: list[tuple], steps: int,
           progress: Callable[[int, str], None]) -> None:  # fmt: skip
-    """Sync every run until each has finished (its SeedRun into ``_TRAINED``), reporting the
-    env steps they have done and the runs training now."""
+    """Sync every job until each has finished (its SeedRuns into ``_TRAINED``), reporting
+    the env steps done of the ``wanted`` runs, and the runs training now."""
     while True:
-        states = {key: run.call("sync", None, True) for key, run in runs.items()}
-        failed = [state["error"] for state in states.values() if state["error"]]
+        states = [(flight, flight.run.call("sync", None, True)) for flight in flights]
+        failed = [state["error"] for _, state in states if state["error"]]
         if failed:  # the worker's "Training stopped: <why>"
             raise RuntimeError(failed[0].removeprefix("Training stopped: "))
-        results = {key: state["snap"]["result"] for key, state in states.items()}
-        finished = {key: result for key, result in results.items() if result is not None}
-        _TRAINED.update(finished)
-        if len(finished) == len(runs):
+        counts: dict[tuple, int] = {}
+        for flight, state in states:
+            snap = state["snap"]
+            if snap["results"] is not None:
+                _TRAINED.update(zip(flight.keys, snap["results"], strict=True))
+            counts.update(zip(flight.keys, snap["steps"], strict=True))
+        running = [f for f, s in states if s["snap"]["results"] is None]
+        if not running:
             return
-        done = sum(steps if key in finished else s["snap"]["steps"] for key, s in states.items())
-        now = [names[key] for key, s in states.items() if s["position"] == 0]
-        training = f"Training {_and(now)}" if now else "Waiting for a free core"
-        progress(done, f"{training} ({len(finished)} of {len(runs)} runs done)")
+        done = sum(steps if key in _TRAINED else counts.get(key, 0) for key in wanted)
+        now = [f.name for f, s in states if s["position"] == 0 and f in running]
+        training = f"Training {'; '.join(now)}" if now else "Waiting for a free core"
+        progress(done, f"{training} ({len(flights) - len(running)} of {len(flights)} jobs done)")
         time.sleep(POLL_S)
+
+
+def _names(members: list[Member]) -> str:
+    """'τ = 1, seeds 0, 1 and 2': runs, by arm."""
+    seeds: dict[str, list[str]] = {}
+    for arm, seed in members:
+        seeds.setdefault(arm.label, []).append(str(seed))
+    return "; ".join(f"{label}, seed{'s' if len(s) > 1 else ''} {_and(s)}"
+                     for label, s in seeds.items())  # fmt: skip
 
 
 def _settings(arm: Arm) -> tuple:
@@ -241,19 +341,14 @@ def compare(
                                                 arm_row(change.label, changed)))  # fmt: skip
 
 
-def _seed_run(trainer: Trainer) -> SeedRun:
-    returns = [e["return_mean"] for e in trainer.history.evals] or [float("nan")]
-    solved = trainer.solved_eval()
-    return SeedRun(
-        trainer.seed, trainer.steps, solved["step"] if solved else None, returns[-1],
-        max(returns), trainer.diverged, _last_eval(trainer),
-    )  # fmt: skip
-
-
-def _last_eval(trainer: Trainer) -> dict:
-    """The last evaluation row without its wall-clock time: what the seeded run measured."""
-    evals = trainer.history.evals
-    return {k: v for k, v in evals[-1].items() if k != "wall_s"} if evals else {}
+def _seed_run(seed: int, steps: int, evals: list[dict], solved: dict | None,
+              diverged: bool) -> SeedRun:  # fmt: skip
+    """A run's SeedRun from its evaluations (the last one without its wall-clock time:
+    what the seeded run measured)."""
+    returns = [e["return_mean"] for e in evals] or [float("nan")]
+    last = {k: v for k, v in evals[-1].items() if k != "wall_s"} if evals else {}
+    return SeedRun(seed, steps, solved["step"] if solved else None, returns[-1], max(returns),
+                   diverged, last)  # fmt: skip
 
 
 def solved_count(runs: Sequence[SeedRun], by_step: int | None = None) -> int:
