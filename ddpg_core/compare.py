@@ -148,7 +148,8 @@ class Comparison:
         """Train for about ``budget_s`` seconds (a worker's chunk, ``ddpg_core.pool``), the
         batches in step, ``CHUNK`` env steps at a time. The deadline is checked after each
         batch is built (the first calls build them, about 0.03 s an agent), and by every
-        batch after each env step and each agent's evaluation. The env steps done (1 if
+        batch after each env step and each time step of its evaluation (a single Trainer:
+        after its whole evaluation). The env steps done (1 if
         only building or evaluations were), 0 when finished."""
         deadline, before = time.perf_counter() + budget_s, self.steps
         while not self.finished:

@@ -16,12 +16,13 @@ from typing import TYPE_CHECKING, Any
 import gymnasium as gym
 import numpy as np
 
-from ddpg_core.envs.vector import as_vector
+from ddpg_core.envs.vector import PENDULUM_IDS, as_vector
 
 if TYPE_CHECKING:
     from ddpg_core.agents.base import Agent
 
-SOLVE_THRESHOLDS = {"Pendulum-v1": -200.0}  # Pendulum has no reward_threshold in its spec
+# Pendulum has no reward_threshold in its spec
+SOLVE_THRESHOLDS = dict.fromkeys(PENDULUM_IDS, -200.0)
 EVAL_SEED = 10_000  # evaluation episode i starts from reset(seed=EVAL_SEED + i)
 
 

@@ -4,12 +4,14 @@ A worker process answers its pipe only between two env steps of the job it train
 one env step of any job a learner can start must stay short: every other learner whose
 run shares that worker waits for it (their pages' syncs, their turns), and the pool's
 watchdog kills a worker that does not answer for ``pool.WATCHDOG_S``. A job's deadline is
-checked after each env step and each agent's evaluation, so those two are the units to
-bound. Their cost, in seconds of one core of this repository's 2-core machine, is
-modelled as
+checked after each env step, after each time step of a batched evaluation (every agent of
+a batch playing its E greedy episodes at once) and after a single Trainer's evaluation,
+so those are the units to bound. Their cost, in seconds of one core of this repository's
+2-core machine, is modelled as
 
-    env step    = Σ_agents  U · (γ + B · (α · MACs + β · units))
-    evaluation  = T · E · (γ_env + α/3 · MACs)        (one agent: E greedy episodes)
+    env step         = Σ_agents  U · (γ + B · (α · MACs + β · units))
+    evaluation step  = Σ_agents  E · (γ_env + α/3 · MACs)     (one time step of all episodes)
+    evaluation       = T · E · (γ_env + α/3 · MACs)           (one agent: E greedy episodes)
 
 with U updates per step, B transitions per minibatch, MACs the multiply-adds of one
 forward pass of actor and critic (Σ over layers of inputs × outputs: the width² term),
@@ -70,10 +72,15 @@ def _update_seconds(config: DDPGConfig, obs_dim: int, act_dim: int) -> float:
 
 def eval_seconds(config: DDPGConfig, env_id: str, episodes: int) -> float:
     """The model's seconds of one agent's evaluation (``episodes`` greedy episodes)."""
-    obs, act = _dims(env_id)
     steps = gym.spec(env_id).max_episode_steps or 1_000
+    return steps * _eval_step_seconds(config, env_id, episodes)
+
+
+def _eval_step_seconds(config: DDPGConfig, env_id: str, episodes: int) -> float:
+    """One time step of one agent's ``episodes`` greedy episodes."""
+    obs, act = _dims(env_id)
     forward = ALPHA / 3 * forward_macs(config, obs, act)  # no backward pass: about a third
-    return steps * episodes * (GAMMA_ENV + forward)
+    return episodes * (GAMMA_ENV + forward)
 
 
 def check_comparison(configs: Sequence[DDPGConfig], env_id: str, episodes: int) -> None:
@@ -86,7 +93,8 @@ def check_comparison(configs: Sequence[DDPGConfig], env_id: str, episodes: int) 
             f"its networks have layers of {wide:,} units, and a learner's network has at most "
             f"{MAX_UNITS:,} units per layer (hidden_sizes=256-256, say)"
         )
-    step = step_seconds(configs, env_id)
+    evaluation_step = sum(_eval_step_seconds(c, env_id, episodes) for c in configs)
+    step = max(step_seconds(configs, env_id), evaluation_step)
     if step > STEP_S:
         raise LimitError(
             f"it would take about {step:.2g} s of a trainer per env step (all {len(configs)} "

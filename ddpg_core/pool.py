@@ -20,7 +20,7 @@ says what changed since the page's replica was brought up to date. A **job** off
 deadline after each environment step, and returns the steps it did (0: nothing left to
 do, and the pool stops it), and ``pause()``, for what it does when its page pauses it.
 ``ddpg_core.snapshot.TrainerJob`` (a live Trainer), ``compare.Comparison``,
-``experiments.arms.ArmRun`` and ``planning.PlannerJob`` are the jobs.
+``experiments.arms.ArmRun`` and ``ArmBatch``, and ``planning.PlannerJob`` are the jobs.
 
 **Inside a worker** one loop does everything, so no job is touched by two threads: it
 answers the messages on its pipe, then trains the run at the head of its queue for one

@@ -15,6 +15,7 @@ from gymnasium.utils.env_checker import check_env
 import ddpg_core.envs
 from ddpg_core.envs import (
     BALANCE_ID,
+    PENDULUM_VECTOR_ID,
     SWINGUP_ID,
     AngleObservation,
     CartPoleEnv,
@@ -23,7 +24,8 @@ from ddpg_core.envs import (
     PendulumAngleObservation,
     make_env,
 )
-from ddpg_core.envs.vector import PendulumArrays
+from ddpg_core.envs.vector import PendulumArrays, PendulumVectorEnv
+from ddpg_core.evaluation import solve_threshold
 
 CARTPOLE_IDS = [BALANCE_ID, SWINGUP_ID]
 
@@ -464,3 +466,19 @@ def test_pendulum_arrays_step_as_gymnasiums_pendulum_for_whole_episodes(actions)
         if truncated.any():
             obs = np.stack([env.reset()[0] for env in singles])  # each env's stream goes on
             np.testing.assert_array_equal(arrays.reset_done(truncated), obs)
+
+
+def test_make_vec_of_the_package_pendulum_steps_as_gymnasiums_sync_vector_env():
+    """gymnasium's conventions: seeds s + i, next-step autoreset, the same numbers."""
+    ours = gym.make_vec(PENDULUM_VECTOR_ID, num_envs=3)
+    sync = gym.make_vec("Pendulum-v1", num_envs=3, vectorization_mode="sync")
+    assert isinstance(ours, PendulumVectorEnv) and ours.action_space == sync.action_space
+    assert ours.observation_space == sync.observation_space
+    for seed in (5, None):  # a seeded reset, then one that goes on with each env's stream
+        np.testing.assert_array_equal(ours.reset(seed=seed)[0], sync.reset(seed=seed)[0])
+        rng = np.random.default_rng(2)
+        for t in range(450):  # through two time limits and their autoresets
+            a = rng.uniform(-2.5, 2.5, (3, 1)).astype(np.float32)
+            for got, want in zip(ours.step(a)[:4], sync.step(a)[:4], strict=True):
+                np.testing.assert_array_equal(got, want, err_msg=str(t))
+    assert solve_threshold(PENDULUM_VECTOR_ID) == solve_threshold("Pendulum-v1") == -200.0

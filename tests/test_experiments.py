@@ -73,6 +73,18 @@ def test_runs_train_in_the_workers_as_they_would_train_here(monkeypatch, algo):
     assert [len(run.last_eval) for run in worker_runs] == [5, 5]  # no wall-clock time
 
 
+@pytest.mark.parametrize("workers", [1, 2, 8])
+def test_a_batch_of_runs_splits_into_one_job_a_worker_none_of_one_run(monkeypatch, workers):
+    from ddpg_core.experiments import arms
+
+    monkeypatch.setattr(arms, "pool_size", lambda: workers)
+    for n in range(2, 90):
+        parts = arms._split(list(range(n)))
+        assert [key for part in parts for key in part] == list(range(n))
+        assert all(2 <= len(part) <= arms.MAX_BATCH for part in parts), (n, parts)
+        assert len(parts) == max(min(workers, n // 2), -(-n // arms.MAX_BATCH)), (n, parts)
+
+
 def test_a_batch_ends_each_run_at_its_first_solved_evaluation_and_stops_when_all_have(monkeypatch):
     from ddpg_core.evaluation import first_reaching
     from ddpg_core.experiments import arms

@@ -1,7 +1,9 @@
 """Environments: the pymunk cart-pole, its registration, and the discrete views.
 
 Importing this package registers `ddpg_core/CartPoleBalance-v0` and
-`ddpg_core/CartPoleSwingUp-v0` with gymnasium (once: importing again is harmless).
+`ddpg_core/CartPoleSwingUp-v0` with gymnasium (once: importing again is harmless), and
+`ddpg_core/Pendulum-v1`: gymnasium's Pendulum-v1 whose `gym.make_vec` steps K pendulums as
+arrays (`envs.vector.PendulumVectorEnv`); the lessons train on `Pendulum-v1` itself.
 `make_env` builds any registered environment, optionally with discrete actions and/or
 discrete observations for the value-based lessons.
 `ddpg_core.envs.views` holds the (angle, angular velocity) grids the value pictures use.
@@ -29,6 +31,7 @@ __all__ = [
     "ANGLE_VIEWS",
     "BALANCE_ID",
     "CART_POLE_BOUNDS",
+    "PENDULUM_VECTOR_ID",
     "SWINGUP_ID",
     "AngleObservation",
     "AngleView",
@@ -45,6 +48,7 @@ __all__ = [
 
 BALANCE_ID = "ddpg_core/CartPoleBalance-v0"
 SWINGUP_ID = "ddpg_core/CartPoleSwingUp-v0"
+PENDULUM_VECTOR_ID = "ddpg_core/Pendulum-v1"  # for gym.make_vec (envs.vector.PendulumVectorEnv)
 
 
 def _register() -> None:
@@ -63,6 +67,13 @@ def _register() -> None:
                 max_episode_steps=500,
                 reward_threshold=reward_threshold,
             )
+    if PENDULUM_VECTOR_ID not in gym.registry:  # gymnasium's Pendulum-v1, with arrays for K
+        gym.register(
+            id=PENDULUM_VECTOR_ID,
+            entry_point="gymnasium.envs.classic_control.pendulum:PendulumEnv",
+            vector_entry_point="ddpg_core.envs.vector:PendulumVectorEnv",
+            max_episode_steps=200,
+        )
 
 
 _register()

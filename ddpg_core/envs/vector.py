@@ -27,18 +27,22 @@ stream), so pendulum k is the env a single Trainer with that seed would step.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Protocol
+from typing import ClassVar, Protocol
 
 import gymnasium as gym
 import numpy as np
+from gymnasium.envs.classic_control.pendulum import PendulumEnv
 from gymnasium.utils import seeding
+from gymnasium.vector import AutoresetMode
+from gymnasium.vector.utils import batch_space
 from gymnasium.wrappers import TimeLimit
 
-from ddpg_core.envs import physical_state
+from ddpg_core.envs import PENDULUM_VECTOR_ID, physical_state
 
 MAX_SPEED, MAX_TORQUE, DT, G, M, L = 8.0, 2.0, 0.05, 10.0, 1.0, 1.0
 HIGH = np.array([np.pi, 1.0])  # starts: theta in [-pi, pi], theta_dot in [-1, 1]
 TIME_LIMIT = 200  # gymnasium.make's TimeLimit for Pendulum-v1
+PENDULUM_IDS = ("Pendulum-v1", PENDULUM_VECTOR_ID)  # gymnasium's, and the same with make_vec
 Step = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]  # obs, reward, terminated, truncated
 
 
@@ -69,8 +73,9 @@ def _squared(x: np.ndarray) -> np.ndarray:
 class PendulumArrays:
     """K Pendulum-v1 envs: ``reset()``, then ``step(actions)`` and ``reset_done(done)``."""
 
-    def __init__(self, seeds: Sequence[int]) -> None:
-        self.rngs = [seeding.np_random(int(seed))[0] for seed in seeds]
+    def __init__(self, seeds: Sequence[int | None], time_limit: int = TIME_LIMIT) -> None:
+        self.rngs = [seeding.np_random(None if seed is None else int(seed))[0] for seed in seeds]
+        self.time_limit = time_limit
         self.state = np.zeros((len(seeds), 2))  # (theta, theta_dot), float64 as gymnasium's
         self.elapsed = np.zeros(len(seeds), np.int64)
 
@@ -87,7 +92,7 @@ class PendulumArrays:
 
     def step(self, actions: np.ndarray, rows: np.ndarray | None = None) -> Step:
         """One step of the pendulums ``rows`` (all: None) under ``actions`` (one row each):
-        observations, rewards, terminated (never) and truncated (at ``TIME_LIMIT`` steps
+        observations, rewards, terminated (never) and truncated (at ``time_limit`` steps
         since the reset)."""
         at = slice(None) if rows is None else rows
         th, thdot = self.state[at, 0], self.state[at, 1]
@@ -98,7 +103,7 @@ class PendulumArrays:
         self.state[at] = np.stack([th + newthdot * DT, newthdot], axis=1)
         self.elapsed[at] += 1
         never = np.zeros(len(costs), bool)
-        return self._obs()[at], -costs, never, self.elapsed[at] >= TIME_LIMIT
+        return self._obs()[at], -costs, never, self.elapsed[at] >= self.time_limit
 
     def physical_state(self, k: int) -> np.ndarray:
         """Pendulum k's (theta, theta_dot), as ``envs.physical_state`` gives an env's."""
@@ -107,6 +112,45 @@ class PendulumArrays:
     def _obs(self) -> np.ndarray:
         th, thdot = self.state[:, 0], self.state[:, 1]
         return np.stack([np.cos(th), np.sin(th), thdot], axis=1).astype(np.float32)
+
+
+class PendulumVectorEnv(gym.vector.VectorEnv):
+    """``PendulumArrays`` behind gymnasium's ``VectorEnv`` API: the ``vector_entry_point`` of
+    ``ddpg_core/Pendulum-v1`` (``envs._register``), so that
+    ``gym.make_vec("ddpg_core/Pendulum-v1", K)`` steps as
+    ``gym.make_vec("Pendulum-v1", K, vectorization_mode="sync")`` does: ``reset(seed=s)``
+    seeds env i with s + i, and an env that ended is reset at the next ``step`` (gymnasium's
+    next-step autoreset: that step gives its fresh start, reward 0 and no flags).
+    ``tests/test_envs.py`` compares the two step for step."""
+
+    metadata: ClassVar[dict] = {"autoreset_mode": AutoresetMode.NEXT_STEP}
+
+    def __init__(self, num_envs: int = 1, max_episode_steps: int = TIME_LIMIT) -> None:
+        single = PendulumEnv()
+        self.time_limit = max_episode_steps
+        self.num_envs = num_envs
+        self.single_observation_space = single.observation_space
+        self.single_action_space = single.action_space
+        self.observation_space = batch_space(single.observation_space, num_envs)
+        self.action_space = batch_space(single.action_space, num_envs)
+        self.arrays = PendulumArrays([None] * num_envs, max_episode_steps)
+        self.ended = np.zeros(num_envs, bool)
+
+    def reset(self, *, seed: int | Sequence[int] | None = None, options: dict | None = None):
+        if seed is not None:
+            seeds = [seed + i for i in range(self.num_envs)] if isinstance(seed, int) else seed
+            self.arrays = PendulumArrays(seeds, self.time_limit)
+        self.ended[:] = False
+        return self.arrays.reset(), {}
+
+    def step(self, actions: np.ndarray):
+        playing = np.flatnonzero(~self.ended)
+        obs, rewards = self.arrays.reset_done(self.ended), np.zeros(self.num_envs)
+        flags = np.zeros((2, self.num_envs), bool)
+        obs[playing], rewards[playing], *now = self.arrays.step(actions[playing], playing)
+        flags[:, playing] = now
+        self.ended = flags[0] | flags[1]
+        return obs, rewards, flags[0], flags[1], {}
 
 
 class EnvLoop:
@@ -148,5 +192,5 @@ def as_vector(envs: Sequence[gym.Env], seeds: Sequence[int]) -> VectorEnv:
 
 def _plain_pendulum(env: gym.Env) -> bool:
     spec = env.spec
-    return (isinstance(env, TimeLimit) and spec is not None and spec.id == "Pendulum-v1"
+    return (isinstance(env, TimeLimit) and spec is not None and spec.id in PENDULUM_IDS
             and spec.max_episode_steps == TIME_LIMIT and env.unwrapped.g == G)  # fmt: skip

@@ -13,6 +13,8 @@ learner presses "Run the experiment") only waits for them and reports their prog
 
 from __future__ import annotations
 
+import itertools
+import math
 import statistics
 import threading
 import time
@@ -25,7 +27,7 @@ from ddpg_core.agents import get_algo
 from ddpg_core.batched import MAX_BATCH, AgentRun, BatchedDDPG, batch_key, stacks
 from ddpg_core.evaluation import first_solved, solve_threshold
 from ddpg_core.experiments import Progress
-from ddpg_core.pool import RemoteRun, default_pool
+from ddpg_core.pool import RemoteRun, default_pool, pool_size
 from ddpg_core.trainer import Trainer
 
 POLL_S = 0.25  # how often the caller asks the workers how far the runs are
@@ -218,15 +220,24 @@ def train_arms(
 
 def _jobs(todo: dict[tuple, Member]) -> list[list[tuple]]:
     """The keys of ``todo`` each job trains: DDPG arms whose configs the batched engine
-    stacks, one job per batch key and env (``MAX_BATCH`` agents at most); any other run
-    alone."""
+    stacks train in batches (one group per batch key and env, ``_split`` into jobs); any
+    other run alone."""
     groups: dict[tuple, list[tuple]] = {}
     for key, (arm, _) in todo.items():
         config = _config(arm)  # a bad arm fails here
         batched = arm.algo == "ddpg" and stacks(config)
         groups.setdefault((batch_key(config), arm.env_id) if batched else key, []).append(key)
-    return [keys[i : i + MAX_BATCH] for keys in groups.values()
-            for i in range(0, len(keys), MAX_BATCH)]  # fmt: skip
+    return [part for keys in groups.values() for part in _split(keys)]
+
+
+def _split(keys: list[tuple]) -> list[list[tuple]]:
+    """A group's runs in one job per worker (``pool_size``: they train side by side), of
+    ``MAX_BATCH`` runs at most and at least two (a batch of one agent rounds its gradients
+    otherwise, ``tests/test_batched.py``, and the cache holds one number per run)."""
+    n = len(keys)
+    parts = max(1, min(n // 2, max(pool_size(), math.ceil(n / MAX_BATCH))))
+    bounds = [i * n // parts for i in range(parts + 1)]
+    return [keys[a:b] for a, b in itertools.pairwise(bounds)]
 
 
 def _enter(keys: list[tuple]) -> tuple[list[_Flight], _Flight | None]:
