@@ -250,6 +250,11 @@ class BatchedDDPG:
 
     Agent k's random streams are the single Trainer's for that seed (the same initial
     weights, exploration noise, warm-up actions, minibatch draws and environment starts).
+    Its arithmetic is not bit for bit: MKL rounds small batched products (the acting and
+    evaluation passes) by the place of a matrix in the batch and the batch's size, so the
+    same agent trains to slightly different numbers in another batch and, the task being
+    chaotic, can end elsewhere. A batch is one fixed experiment: the same configs and
+    seeds, in order, give the same numbers.
     """
 
     def __init__(

@@ -109,13 +109,3 @@ def test_one_rollout_evaluates_every_agent_as_its_own_evaluation_would(env_id):
         assert got == pytest.approx(alone, rel=1e-5, abs=1e-4)
     returns = [run.evals[-1]["return_mean"] for run in engine.runs]
     assert len(set(returns)) == len(returns)  # each agent played with its own actor
-
-
-def test_an_agents_numbers_do_not_depend_on_its_batch_mates():
-    """What a cached experiment run relies on (``experiments.arms``): agent (config, seed)
-    trains to the same numbers beside other agents, in another place of the batch. (A batch
-    of one agent rounds its gradients otherwise: torch computes it as one matrix product.)"""
-    first = _run([0, 1], [{}, {"tau": 1.0}], steps=400)
-    second = _run([2, 5, 0], [{"sigma": 0.0}, {}, {}], steps=400)
-    assert first.runs[0].evals[-1]["return_mean"] == second.runs[2].evals[-1]["return_mean"]
-    assert first.runs[0].evals[-1]["return_mean"] != second.runs[1].evals[-1]["return_mean"]

@@ -73,16 +73,20 @@ def test_runs_train_in_the_workers_as_they_would_train_here(monkeypatch, algo):
     assert [len(run.last_eval) for run in worker_runs] == [5, 5]  # no wall-clock time
 
 
-@pytest.mark.parametrize("workers", [1, 2, 8])
-def test_a_batch_of_runs_splits_into_one_job_a_worker_none_of_one_run(monkeypatch, workers):
+def test_an_arm_trains_to_the_same_numbers_beside_any_other_arm(monkeypatch):
+    """A DDPG arm's seeds are one batch, whatever else the experiment trains, so a lesson's
+    default gives every experiment the same runs (and its cached runs are those)."""
     from ddpg_core.experiments import arms
 
-    monkeypatch.setattr(arms, "pool_size", lambda: workers)
-    for n in range(2, 90):
-        parts = arms._split(list(range(n)))
-        assert [key for part in parts for key in part] == list(range(n))
-        assert all(2 <= len(part) <= arms.MAX_BATCH for part in parts), (n, parts)
-        assert len(parts) == max(min(workers, n // 2), -(-n // arms.MAX_BATCH)), (n, parts)
+    base = arms.Arm("base", "ddpg", dict(learning_starts=50, batch_size=16))
+    runs = []
+    for other, first in ((dict(tau=1.0), True), (dict(sigma=0.0), False)):
+        monkeypatch.setattr(arms, "_TRAINED", {})
+        change = arms.Arm("change", "ddpg", dict(learning_starts=50, batch_size=16, **other))
+        both = [base, change] if first else [change, base]  # base first, then second
+        runs.append(arms.train_arms(both, range(10), 150, lambda f, _: None, eval_every=50))
+    assert runs[0]["base"] == runs[1]["base"]
+    assert runs[0]["change"] != runs[1]["change"]
 
 
 def test_a_batch_ends_each_run_at_its_first_solved_evaluation_and_stops_when_all_have(monkeypatch):

@@ -13,8 +13,6 @@ learner presses "Run the experiment") only waits for them and reports their prog
 
 from __future__ import annotations
 
-import itertools
-import math
 import statistics
 import threading
 import time
@@ -24,10 +22,10 @@ from functools import partial
 from typing import Any
 
 from ddpg_core.agents import get_algo
-from ddpg_core.batched import MAX_BATCH, AgentRun, BatchedDDPG, batch_key, stacks
+from ddpg_core.batched import MAX_BATCH, AgentRun, BatchedDDPG, stacks
 from ddpg_core.evaluation import first_solved, solve_threshold
 from ddpg_core.experiments import Progress
-from ddpg_core.pool import RemoteRun, default_pool, pool_size
+from ddpg_core.pool import RemoteRun, default_pool
 from ddpg_core.trainer import Trainer
 
 POLL_S = 0.25  # how often the caller asks the workers how far the runs are
@@ -57,9 +55,10 @@ class SeedRun:
     last_eval: dict = field(default_factory=dict)  # the History's last evaluation row
 
 
-#: Every (arm, seed) run this process has trained, by everything that decides its numbers.
-#: A run is seeded, so the same key gives the same SeedRun: a lesson's default arm, shared
-#: by several of its experiments and by every learner of a class on one server, trains once.
+#: Every (arm, seed) run this process has trained, by everything that decides its numbers
+#: (``_keys``). A run is seeded, so the same key gives the same SeedRun: a lesson's default
+#: arm, shared by several of its experiments and by every learner of a class on one
+#: server, trains once.
 _TRAINED: dict[tuple, SeedRun] = {}
 Member = tuple[Arm, int]  # an (arm, seed) run
 
@@ -186,12 +185,13 @@ def train_arms(
 ) -> dict[str, list[SeedRun]]:
     """Train every arm on every seed for ``steps`` env steps (evaluating every
     ``eval_every``); with ``stop_when_solved`` a run stops at its first solved evaluation.
-    DDPG arms that the batched engine can stack train as one job per batch (``_jobs``),
-    every other run as a job of its own. A run trained before in this process with the
-    same settings is not trained again, and one training now for another caller is waited
-    for, not started twice. ``RuntimeError`` (with the worker's message) if a run fails."""
+    A DDPG arm that the batched engine can stack trains its seeds as one job (``_keys``),
+    every other run as a job of its own; the jobs train side by side in the pool. A run
+    trained before in this process with the same settings is not trained again, and one
+    training now for another caller is waited for, not started twice. ``RuntimeError``
+    (with the worker's message) if a run fails."""
     options = (steps, eval_every, eval_episodes, stop_when_solved)
-    wanted = [(arm, seed, (_settings(arm), seed, *options)) for arm in arms for seed in seeds]
+    wanted = [(arm, seed, key) for arm in arms for seed, key in _keys(arm, seeds, options)]
     todo = {key: (arm, seed) for arm, seed, key in wanted if key not in _TRAINED}
     flights: list[_Flight] = []
     try:
@@ -218,26 +218,32 @@ def train_arms(
     return out
 
 
+def _keys(arm: Arm, seeds: Sequence[int], options: tuple) -> list[tuple[int, tuple]]:
+    """Each seed's key in ``_TRAINED``: everything that decides its numbers. A DDPG arm's
+    runs train as one batch of its seeds (``MAX_BATCH`` at a time), and a run's numbers
+    depend on its batch (MKL rounds small batched products by their place in the batch), so
+    the key holds the batch's seeds: the same arm on the same seeds, in any experiment, is
+    the same batch and the same numbers."""
+    settings = _settings(arm)
+    if not _batched(arm):
+        return [(seed, (settings, seed, *options, ())) for seed in seeds]
+    batches = [tuple(seeds[i : i + MAX_BATCH]) for i in range(0, len(seeds), MAX_BATCH)]
+    return [(seed, (settings, seed, *options, batch)) for batch in batches for seed in batch]
+
+
 def _jobs(todo: dict[tuple, Member]) -> list[list[tuple]]:
-    """The keys of ``todo`` each job trains: DDPG arms whose configs the batched engine
-    stacks train in batches (one group per batch key and env, ``_split`` into jobs); any
-    other run alone."""
+    """The keys of ``todo`` each job trains: a batch of one DDPG arm's seeds (``_keys``),
+    or any other run alone."""
     groups: dict[tuple, list[tuple]] = {}
-    for key, (arm, _) in todo.items():
-        config = _config(arm)  # a bad arm fails here
-        batched = arm.algo == "ddpg" and stacks(config)
-        groups.setdefault((batch_key(config), arm.env_id) if batched else key, []).append(key)
-    return [part for keys in groups.values() for part in _split(keys)]
+    for key in todo:
+        groups.setdefault((key[0], key[-1]) if key[-1] else key, []).append(key)
+    return list(groups.values())
 
 
-def _split(keys: list[tuple]) -> list[list[tuple]]:
-    """A group's runs in one job per worker (``pool_size``: they train side by side), of
-    ``MAX_BATCH`` runs at most and at least two (a batch of one agent rounds its gradients
-    otherwise, ``tests/test_batched.py``, and the cache holds one number per run)."""
-    n = len(keys)
-    parts = max(1, min(n // 2, max(pool_size(), math.ceil(n / MAX_BATCH))))
-    bounds = [i * n // parts for i in range(parts + 1)]
-    return [keys[a:b] for a, b in itertools.pairwise(bounds)]
+def _batched(arm: Arm) -> bool:
+    """Whether ``arm``'s runs train on the batched engine (DDPG, stackable; a bad arm's
+    config fails here)."""
+    return arm.algo == "ddpg" and stacks(_config(arm))
 
 
 def _enter(keys: list[tuple]) -> tuple[list[_Flight], _Flight | None]:
@@ -270,7 +276,7 @@ def _open(flight: _Flight, members: list[Member], options: tuple) -> None:
     """Start ``flight``'s job in a worker: ``ArmBatch`` for DDPG runs, else ``ArmRun``."""
     try:
         configs = [_config(arm) for arm, _ in members]
-        if members[0][0].algo == "ddpg" and stacks(configs[0]):
+        if _batched(members[0][0]):
             build, config = partial(ArmBatch, members, *options), configs
         else:
             build, config = partial(ArmRun, *members[0], *options), configs[0]
