@@ -4,6 +4,7 @@
     PYTHONPATH=. python bench/compare_speed.py --steps 3000 --ks 5 10 20 --sequential 5
     PYTHONPATH=. python bench/compare_speed.py --page-default   # the Compare page's default
     PYTHONPATH=. python bench/compare_speed.py --vmap           # baddbmm against torch.func
+    PYTHONPATH=. python bench/compare_speed.py --profile 20     # where 20 agents' time goes
 
 One torch thread, one process, one run, the fast preset on Pendulum-v1, evaluation as the
 Trainer's default (10 greedy episodes every 500 steps). It times, over the same steps:
@@ -19,6 +20,12 @@ seeds x 6,000 steps, ``compare.ComparisonSpec()``) headless, as its worker proce
 beside one single-seed DDPG solve (seed 0, until the first solved evaluation), and prints
 the growth of this process's resident memory over the comparison.
 
+``--profile K`` says where a batch of K agents spends its time (after the warm-up, so
+every step learns): the env step, acting, the replay rings, each part of the batched
+update (``BatchedLearner``: the critic target, the two losses' forward passes, the target
+blend, and the backward passes with Adam steps), the batched evaluation, and the rest;
+and the update's arithmetic rate (multiply-adds of its passes per second of it).
+
 ``--vmap`` times one critic forward and backward of K stacked agents (N = 128) two ways:
 the engine's ``torch.baddbmm`` layers, and ``torch.func.vmap`` of ``functional_call``
 over ``stack_module_state`` of K critics; the engine uses the faster one.
@@ -29,10 +36,12 @@ from __future__ import annotations
 import argparse
 import copy
 import time
+from collections import defaultdict
 
 import gymnasium as gym
 import numpy as np
 import torch
+from profile_step import UPDATE_PARTS, timed
 from torch.func import functional_call, stack_module_state
 
 from ddpg_core.agents import get_algo
@@ -40,10 +49,12 @@ from ddpg_core.agents.ddpg import DDPGAgent
 from ddpg_core.batched import BatchedDDPG, BatchedLearner
 from ddpg_core.compare import Comparison, ComparisonSpec
 from ddpg_core.evaluation import solve_threshold
+from ddpg_core.limits import forward_macs
 from ddpg_core.nets import set_torch_threads
 from ddpg_core.trainer import Trainer
 
 ENV = "Pendulum-v1"
+UPDATE = "backward passes + Adam steps"  # what BatchedLearner.update does besides its parts
 
 
 def batched_s(k: int, steps: int) -> float:
@@ -86,6 +97,35 @@ def page_default() -> None:
               f"{v['median_solved_step']}")  # fmt: skip
 
 
+def profile(k: int, steps: int) -> None:
+    config = get_algo("ddpg").config(learning_starts=1_000)
+    engine = BatchedDDPG([config] * k, list(range(k)), ENV)
+    engine.run(1_000)  # past the random warm-up: every step now learns
+    totals: dict[str, float] = defaultdict(float)
+    learner = engine.learner
+    for name, (obj, method) in {
+        "environment": (engine.envs, "step"), "acting": (engine, "_actions"),
+        "replay (store)": (engine.replay, "add"), "replay (sample)": (engine.replay, "sample"),
+        "evaluation": (engine, "_evaluation_step"),
+        **{name: (learner, method) for name, method in UPDATE_PARTS.items()},
+        UPDATE: (learner, "update"),
+    }.items():  # fmt: skip
+        setattr(obj, method, timed(getattr(obj, method), totals, name))
+    began = time.perf_counter()
+    engine.run(steps)
+    total = time.perf_counter() - began
+    update = totals[UPDATE]
+    totals[UPDATE] -= sum(totals[name] for name in UPDATE_PARTS)
+    totals["the rest"] = total - sum(totals.values())
+    print(f"K = {k}: {1e3 * total / steps:.2f} ms per step of all {k} agents ({steps} steps)")
+    for name, seconds in totals.items():
+        print(f"  {name:30s} {1e3 * seconds / steps:6.3f} ms  {100 * seconds / total:5.1f} %")
+    # one update's passes: target (actor + critic forward), critic forward and backward (2x),
+    # actor loss (actor + critic forward) and its backward (2x)
+    macs = forward_macs(config, 3, 1) * config.batch_size * (1 + 1.5 + 3) * k
+    print(f"  the update's arithmetic: about {macs * steps / update / 1e9:.1f} G multiply-adds/s")
+
+
 def critic_ways(k: int) -> tuple[dict, torch.Tensor]:
     """K critics' forward, as the engine stacks them and as torch.func.vmap; the target."""
     obs_space = gym.spaces.Box(-8.0, 8.0, (3,), np.float32)
@@ -120,8 +160,12 @@ def main() -> None:
     parser.add_argument("--sequential", type=int, default=5, help="single Trainers timed")
     parser.add_argument("--page-default", action="store_true", help="the page's default")
     parser.add_argument("--vmap", action="store_true", help="baddbmm against torch.func.vmap")
+    parser.add_argument("--profile", type=int, metavar="K", help="where K agents' time goes")
     args = parser.parse_args()
     set_torch_threads(1)
+    if args.profile:
+        profile(args.profile, args.steps)
+        return
     if args.vmap:
         vmap_against_baddbmm(args.ks)
         return
