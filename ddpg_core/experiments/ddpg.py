@@ -1,10 +1,10 @@
 """Guided experiments of lesson 6, DDPG: what each of its pieces is for.
 
-Every experiment trains the fast preset on Pendulum-v1 over three seeds (0-2 unless it
-says otherwise), the default beside one change, evaluating every 500 steps on 5 fixed
-starts; a run stops at its first solved evaluation (mean greedy return >= -200). The
-outcome is read from the numbers: every seed solved about as fast as the default, some or
-much slower, or none.
+Every experiment trains the fast preset on Pendulum-v1 over seeds 0-9, the default beside
+one change, each arm's ten seeds as one batch of the batched engine (``arms.ArmBatch``),
+evaluating every 500 steps on 5 fixed starts; a run stops at its first solved evaluation
+(mean greedy return >= -200). The outcome is read from the numbers: every seed solved
+about as fast as the default, some or much slower, or none.
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ from collections.abc import Callable, Sequence
 from ddpg_core.experiments import Experiment, Progress, Result
 from ddpg_core.experiments.arms import Arm, SeedRun, compare, solved_count
 
-SEEDS = (0, 1, 2)
+SEEDS = tuple(range(10))  # one batch per arm: ten seeds cost little more than three
 STEPS = 6_000
 DEFAULT = Arm("DDPG (fast preset)", "ddpg")
 OUTCOMES = (
@@ -27,9 +27,8 @@ OUTCOMES = (
 
 def settings(seeds: Sequence[int]) -> str:
     return (
-        f"the fast preset on Pendulum-v1 beside the change, seeds "
-        f"{', '.join(map(str, seeds))}, up to {STEPS:,} steps each (a run stops once "
-        "solved), greedy evaluation every 500 steps"
+        f"the fast preset on Pendulum-v1 beside the change, seeds {seeds[0]}–{seeds[-1]}, up "
+        f"to {STEPS:,} steps each (a run stops once solved), greedy evaluation every 500 steps"
     )
 
 
@@ -64,7 +63,7 @@ def experiment(
     expected: int,
     why: str,
     seeds: Sequence[int] = SEEDS,
-    seconds: float = 35,  # measured, from a fresh server, with the default arm
+    seconds: float = 19,  # bench/experiment_time.py: from a fresh server, with the default arm
 ) -> Experiment:
     return Experiment(
         key=f"ddpg.{key}", lesson="ddpg", question=question, outcomes=OUTCOMES,
@@ -78,32 +77,31 @@ EXPERIMENTS: tuple[Experiment, ...] = (
         "tau_one",
         "What happens to DDPG if its targets are the online networks (τ = 1)?",
         Arm("τ = 1", "ddpg", dict(tau=1.0)),
-        expected=2,
+        expected=1,
         why="With τ = 1 the targets are copied from the online networks after every update, "
         "so the regression target y = r + γ Q′(s′, μ′(s′)) moves with every step the "
         "critic takes: the critic chases its own prediction, its errors feed its targets, "
         "and the actor climbs a critic that is wrong. The default τ = 0.03 lets the "
         "targets trail by about 1/τ ≈ 33 updates, which keeps y nearly still while Q fits "
         "it. (The source report's section 5 writes the target with the online Q and μ: "
-        "this is that version.) It is not always fatal, only unreliable: of seeds 0–5, "
-        "two scraped past −200 late (seed 5 at 4,500 steps; seed 2 at about 6,000, where "
-        "the CPU's rounding decides whether it is in time), four never came near (best "
-        "−654 to −1,062). This experiment runs seeds 0, 1 and 3.",
-        seeds=(0, 1, 3),
+        "this is that version.) It is not always fatal, only unreliable: a few seeds scrape "
+        "past −200 late, most never come near, and which ones do is down to the seed (near "
+        "the line, even to the CPU's rounding).",
     ),
     experiment(
         "hard_copy",
         "What if DDPG copies its targets every 500 updates instead of blending them in a "
         "little at every step (the report's closing paragraph of section 5)?",
         Arm("targets copied every C = 500 updates", "ddpg", dict(target_copy_every=500)),
-        expected=2,
+        expected=1,
         why="Between two copies the target networks stand still: the critic fits one fixed "
         "target for 500 updates, then the target jumps to it. Fitting a frozen target adds "
         "about one step of look-ahead to what the target knows, so these 6,000 steps give 11 "
         "such steps, while the soft update lets what the critic learns reach its targets "
         "within about 1/τ ≈ 33 updates, a little at every step. Lesson 4's DQN also copies "
         "every 500 steps and learns Pendulum's 9 torques in about 6,000 steps; here the actor "
-        "also climbs the critic at every update, and 11 copies were not enough. Try C = 100 "
+        "also climbs the critic at every update, and 11 copies are too few for most seeds: "
+        "the few that reach the line get there late. Try C = 100 "
         "in the sidebar: in our runs (seeds 0–2) it solved at 2,500–3,000 steps.",
     ),
     experiment(
@@ -117,7 +115,7 @@ EXPERIMENTS: tuple[Experiment, ...] = (
         "changes between updates vary its behaviour too. On tasks that start from one "
         "state, or need a specific sequence of actions to find any reward, no noise "
         "means no exploration.",
-        seconds=12,  # both arms solve early
+        seconds=11,  # both arms solve early
     ),
     experiment(
         "no_replay",
