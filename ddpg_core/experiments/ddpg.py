@@ -85,8 +85,8 @@ EXPERIMENTS: tuple[Experiment, ...] = (
         "targets trail by about 1/τ ≈ 33 updates, which keeps y nearly still while Q fits "
         "it. (The source report's section 5 writes the target with the online Q and μ: "
         "this is that version.) It is not always fatal, only unreliable: a few seeds scrape "
-        "past −200 late, most never come near, and which ones do is down to the seed (near "
-        "the line, even to the CPU's rounding).",
+        "past −200 late, the others stay well short of it, and which ones do is down to the "
+        "seed (near the line, even to the CPU's rounding).",
     ),
     experiment(
         "hard_copy",
