@@ -163,9 +163,10 @@ def children(pid: int) -> list[int]:
 
 
 def rss_mb(pid: int) -> float:
-    """Resident memory of a process in MB (``/proc/<pid>/status`` VmRSS)."""
+    """Resident memory of a process in MB (``/proc/<pid>/status`` VmRSS; 0 for a process
+    that has just ended, whose status has no memory left)."""
     with open(f"/proc/{pid}/status") as f:
-        line = next(line for line in f if line.startswith("VmRSS:"))
+        line = next((line for line in f if line.startswith("VmRSS:")), "VmRSS: 0 kB")
     return int(line.split()[1]) / 1024
 
 

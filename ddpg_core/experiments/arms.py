@@ -1,7 +1,7 @@
 """Train a few variants ("arms") of an algorithm over a few seeds, and say what they did.
 
 Most experiments compare a lesson's default with one change, over the same seeds:
-``train_arms`` runs every (arm, seed), DDPG's arms together on the batched engine
+``train_arms`` runs every (arm, seed), DDPG's and DPG's arms on the batched engine
 (``ArmBatch``) and the other algorithms' with the ordinary ``Trainer`` (``ArmRun``), both
 evaluating as the Trainer does, and the helpers below turn the runs into the sentences and
 table rows a ``Result`` shows.
@@ -185,7 +185,7 @@ def train_arms(
 ) -> dict[str, list[SeedRun]]:
     """Train every arm on every seed for ``steps`` env steps (evaluating every
     ``eval_every``); with ``stop_when_solved`` a run stops at its first solved evaluation.
-    A DDPG arm that the batched engine can stack trains its seeds as one job (``_keys``),
+    A DDPG or DPG arm (``BATCHED``) trains its seeds as one batch, one job (``_keys``);
     every other run as a job of its own; the jobs train side by side in the pool. A run
     trained before in this process with the same settings is not trained again, and one
     training now for another caller is waited for, not started twice. ``RuntimeError``
@@ -219,7 +219,7 @@ def train_arms(
 
 
 def _keys(arm: Arm, seeds: Sequence[int], options: tuple) -> list[tuple[int, tuple]]:
-    """Each seed's key in ``_TRAINED``: everything that decides its numbers. A DDPG arm's
+    """Each seed's key in ``_TRAINED``: everything that decides its numbers. A batched arm's
     runs train as one batch of its seeds (``MAX_BATCH`` at a time), and a run's numbers
     depend on its batch (MKL rounds small batched products by their place in the batch), so
     the key holds the batch's seeds: the same arm on the same seeds, in any experiment, is
@@ -232,7 +232,7 @@ def _keys(arm: Arm, seeds: Sequence[int], options: tuple) -> list[tuple[int, tup
 
 
 def _jobs(todo: dict[tuple, Member]) -> list[list[tuple]]:
-    """The keys of ``todo`` each job trains: a batch of one DDPG arm's seeds (``_keys``),
+    """The keys of ``todo`` each job trains: a batch of one batched arm's seeds (``_keys``),
     or any other run alone."""
     groups: dict[tuple, list[tuple]] = {}
     for key in todo:
@@ -240,10 +240,14 @@ def _jobs(todo: dict[tuple, Member]) -> list[list[tuple]]:
     return list(groups.values())
 
 
+#: Algorithms the batched engine trains: DDPG, and lesson 5's DPG, which is DDPG's agent
+#: with its stabilisers off (``agents/dpg.py``).
+BATCHED = ("ddpg", "dpg")
+
+
 def _batched(arm: Arm) -> bool:
-    """Whether ``arm``'s runs train on the batched engine (DDPG, stackable; a bad arm's
-    config fails here)."""
-    return arm.algo == "ddpg" and stacks(_config(arm))
+    """Whether ``arm``'s runs train on the batched engine (a bad arm's config fails here)."""
+    return arm.algo in BATCHED and stacks(_config(arm))
 
 
 def _enter(keys: list[tuple]) -> tuple[list[_Flight], _Flight | None]:
@@ -273,7 +277,7 @@ def _leave(flight: _Flight) -> None:
 
 
 def _open(flight: _Flight, members: list[Member], options: tuple) -> None:
-    """Start ``flight``'s job in a worker: ``ArmBatch`` for DDPG runs, else ``ArmRun``."""
+    """Start ``flight``'s job in a worker: ``ArmBatch`` for a batch, else ``ArmRun``."""
     try:
         configs = [_config(arm) for arm, _ in members]
         if _batched(members[0][0]):

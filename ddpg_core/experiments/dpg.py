@@ -75,7 +75,7 @@ EXPERIMENTS: tuple[Experiment, ...] = (
         settings=_SETTINGS.format(" and target networks (τ = 0.03)", SEEDS[0], SEEDS[-1], STEPS),
         run=run_both,
         expected=0,
-        seconds=15,
+        seconds=8,  # bench/experiment_time.py, from a fresh server
     ),
     Experiment(
         key="dpg.replay_only",
@@ -85,6 +85,6 @@ EXPERIMENTS: tuple[Experiment, ...] = (
         settings=_SETTINGS.format(", target networks off", SEEDS[0], SEEDS[-1], STEPS),
         run=run_replay_only,
         expected=2,
-        seconds=20,
+        seconds=8,
     ),
 )
