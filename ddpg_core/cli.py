@@ -24,7 +24,7 @@ from ddpg_core.checkpoint import (
     save_checkpoint,
     trainer_from_checkpoint,
 )
-from ddpg_core.compare import NAMED, Comparison, ComparisonSpec, run_on_ray
+from ddpg_core.compare import NAMED, Comparison, ComparisonSpec, estimate_text, run_on_ray, verdict
 from ddpg_core.config import ConfigError, parse_overrides, to_dict
 from ddpg_core.evaluation import run_greedy_episodes
 from ddpg_core.nets import set_torch_threads
@@ -199,7 +199,10 @@ def compare_variants(args: argparse.Namespace) -> int:
     for v in result["variants"]:
         median = v["median_solved_step"]
         print(f"{v['name']}: solved {v['solved']} of {args.seeds}"
-              + (f", median step {median:,.0f}" if median is not None else ""))  # fmt: skip
+              + (f", median step {median:,.0f}" if median is not None else "")
+              + f"; last return IQM {estimate_text(v['final_return_iqm'], ',.0f')}")  # fmt: skip
+    for entry in result["against_first"]:
+        print(verdict(entry, args.seeds).replace("**", ""))
     agents = len(spec.variants) * args.seeds
     print(f"{agents} agents x {args.steps:,} steps in {result['wall_s']:.1f} s")
     return 0

@@ -35,6 +35,7 @@ from ddpg_core.batched import MAX_BATCH, BatchedDDPG, batch_key, stacks
 from ddpg_core.config import ConfigError, parse_overrides, to_dict
 from ddpg_core.evaluation import first_solved, solve_threshold
 from ddpg_core.limits import check_comparison
+from ddpg_core.stats import improvement_estimate, iqm_estimate
 from ddpg_core.trainer import Trainer
 
 #: name -> (what it is, its changes to the environment's preset, or a preset's name).
@@ -190,10 +191,12 @@ class Comparison:
         return True
 
     def result(self) -> dict[str, Any]:
-        """The comparison as JSON-ready data (the schema ``compare --out`` writes)."""
+        """The comparison as JSON-ready data (the schema ``compare --out`` writes): each
+        variant, and each later variant against the first (``against_first``)."""
+        variants = [self.variant_result(v) for v in range(len(self.variants))]
         return {"env": self.spec.env_id, "steps": self.steps, "seeds": self.spec.seeds,
-                "wall_s": self.wall_s, "variants": [
-                    self.variant_result(v) for v in range(len(self.variants))]}  # fmt: skip
+                "wall_s": self.wall_s, "variants": variants,
+                "against_first": against_first(variants)}  # fmt: skip
 
     def variant_result(self, v: int) -> dict[str, Any]:
         """One variant: its config, every seed's evaluations and solve step, the summary."""
@@ -204,10 +207,22 @@ class Comparison:
             runs.append({"seed": seed, "evals": evals, "diverged_at": self.diverged_at[v, seed],
                          "solved_step": solved["step"] if solved else None})  # fmt: skip
         steps = [r["solved_step"] for r in runs if r["solved_step"] is not None]
+        finals = [r["evals"][-1]["return_mean"] for r in runs if r["evals"]]
         var = self.variants[v]
         return {"name": var.name, "about": var.about, "config": to_dict(var.config),
                 "runs": runs, "solved": len(steps),
-                "median_solved_step": statistics.median(steps) if steps else None}  # fmt: skip
+                "median_solved_step": statistics.median(steps) if steps else None,
+                "final_returns": finals,
+                "final_return_iqm": iqm_estimate(finals).to_dict() if finals else None}  # fmt: skip
+
+
+def against_first(variants: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Each later variant against the first: the probability that a run of it ends (its
+    last evaluation's greedy return) above a run of the first, with its interval."""
+    first = variants[0]
+    return [{"variant": v["name"], "first": first["name"],
+             "p_above": improvement_estimate(v["final_returns"], first["final_returns"]).to_dict()}
+            for v in variants[1:] if v["final_returns"] and first["final_returns"]]  # fmt: skip
 
 
 CHUNK = 25  # env steps per advance inside a worker's chunk
@@ -348,34 +363,42 @@ def run_on_ray(spec: ComparisonSpec, address: str | None = None) -> Comparison:
     return comparison
 
 
-def final_return(variant: dict[str, Any]) -> float | None:
-    """The last evaluation's greedy return, averaged over the seeds that have one."""
-    last = [r["evals"][-1]["return_mean"] for r in variant["runs"] if r["evals"]]
-    return statistics.fmean(last) if last else None
-
-
 def summary_rows(result: dict[str, Any]) -> list[dict[str, Any]]:
     """One table row per variant: solved k of K, the median solve step of the seeds that
-    solved, and the last evaluation's greedy return averaged over the seeds."""
+    solved, and the IQM of the seeds' last greedy returns with its 95 % interval."""
     solvable = solve_threshold(result["env"]) is not None
     rows = []
     for v in result["variants"]:
-        final, median = final_return(v), v["median_solved_step"]
+        median = v["median_solved_step"]
         rows.append({
             "variant": v["name"], "what it is": v["about"],
             "solved": f"{v['solved']} of {result['seeds']}" if solvable else "no solve line",
             "median solve step (solved seeds)": "–" if median is None else f"{median:,.0f}",
-            "last evaluation's mean return": "–" if final is None else f"{final:,.1f}",
+            "last return, IQM [95 % interval]": estimate_text(v["final_return_iqm"], ",.0f"),
             "diverged": sum(r["diverged_at"] is not None for r in v["runs"]),
         })  # fmt: skip
     return rows
 
 
+def estimate_text(estimate: dict[str, Any] | None, fmt: str) -> str:
+    """'−150 [−170 to −130]', '−150' (one seed: no interval) or '–' (nothing yet)."""
+    if estimate is None:
+        return "–"
+    value = _num(estimate["value"], fmt)
+    if estimate["low"] is None:
+        return value
+    return f"{value} [{_num(estimate['low'], fmt)} to {_num(estimate['high'], fmt)}]"
+
+
+def _num(x: float, fmt: str) -> str:
+    return format(x, fmt).replace("-", "−")
+
+
 def sentence(v: dict[str, Any], base: dict[str, Any] | None, result: dict[str, Any]) -> str:
     """What one variant's measured numbers say, against the first variant (``base``)."""
-    final = final_return(v)
-    last = (f"its last evaluation's greedy return averages {final:.0f} over the seeds"
-            if final is not None else "it has no evaluation yet")  # fmt: skip
+    iqm = v["final_return_iqm"]
+    last = (f"the IQM of its seeds' last greedy returns is {estimate_text(iqm, ',.0f')}"
+            if iqm is not None else "it has no evaluation yet")  # fmt: skip
     if solve_threshold(result["env"]) is None:  # nothing counts as solved: only returns
         return f"**{v['name']}**: {last}."
     seeds, solved, median = result["seeds"], v["solved"], v["median_solved_step"]
@@ -389,6 +412,22 @@ def sentence(v: dict[str, Any], base: dict[str, Any] | None, result: dict[str, A
             text += (f", against {base['median_solved_step']:,.0f} for {base['name']} "
                      "(evaluations every 500 steps)")  # fmt: skip
     return f"{text}; {last}."
+
+
+def verdict(entry: dict[str, Any], seeds: int) -> str:
+    """One ``against_first`` entry in words: P(above) with its interval, and whether these
+    seeds tell the two variants apart (the interval leaves out 1/2)."""
+    p = entry["p_above"]
+    a, b = f"**{entry['variant']}**", f"**{entry['first']}**"
+    said = f"A run of {a} ends above a run of {b} with probability {estimate_text(p, '.2f')}"
+    if p["low"] is None:
+        return f"{said}; one seed is too few to tell them apart."
+    if p["low"] <= 0.5 <= p["high"]:
+        return f"{said}: on {seeds} seeds we cannot tell them apart."
+    side = "above" if p["low"] > 0.5 else "below"
+    if p["value"] in (0.0, 1.0):
+        return f"{said}: every run of {a} ended {side} every run of {b}, on {seeds} seeds."
+    return f"{said}: {a} ends {side} {b} more often than not, on {seeds} seeds."
 
 
 def identical_pairs(result: dict[str, Any]) -> list[tuple[str, str, str]]:

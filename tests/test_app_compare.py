@@ -78,6 +78,9 @@ def test_a_short_comparison_trains_in_a_worker_and_matches_a_headless_one(page):
         ]
     sentences = "\n".join(m.value for m in page.markdown)
     assert "**ddpg** solved" in sentences and "**tau-1** solved" in sentences
+    assert "A run of **tau-1** ends above a run of **ddpg** with probability" in sentences
+    assert "the IQM of its seeds' last greedy returns is" in sentences
+    assert any("interquartile mean" in c.value for c in page.caption)
     page.slider(key="compare.seeds").set_value(3).run()
     assert "new comparison starts from step 0" in page.info[0].value
     assert _metric(page, "Env steps per agent") == "0 of 2,000"

@@ -16,9 +16,11 @@ from ddpg_core.compare import (
     sentence,
     summary_rows,
     variant,
+    verdict,
 )
 from ddpg_core.config import ConfigError
 from ddpg_core.envs import BALANCE_ID, SWINGUP_ID
+from ddpg_core.stats import improvement_estimate, iqm_estimate
 
 
 def test_every_named_variant_is_a_valid_config_and_custom_ones_are_checked():
@@ -84,11 +86,20 @@ def test_compare_on_the_command_line_writes_the_schema(tmp_path):
     ]
     assert main(args) == 0
     data = json.loads(out.read_text())
-    assert set(data) == {"env", "steps", "seeds", "wall_s", "variants"}
+    assert set(data) == {"env", "steps", "seeds", "wall_s", "variants", "against_first"}
     assert [v["name"] for v in data["variants"]] == ["ddpg", "tau=1"]
     run = data["variants"][1]["runs"][0]
     assert {"seed", "evals", "solved_step"} <= set(run) and run["evals"][0]["step"] == 300
-    assert {"name", "config", "runs", "solved", "median_solved_step"} <= set(data["variants"][0])
+    assert {"name", "config", "runs", "solved", "median_solved_step", "final_returns",
+            "final_return_iqm"} <= set(data["variants"][0])  # fmt: skip
+    for v in data["variants"]:  # the statistics are those of the seeds' last returns
+        finals = [r["evals"][-1]["return_mean"] for r in v["runs"]]
+        assert v["final_returns"] == finals
+        assert v["final_return_iqm"] == iqm_estimate(finals).to_dict()
+    [vs_first] = data["against_first"]
+    assert (vs_first["variant"], vs_first["first"]) == ("tau=1", "ddpg")
+    first, later = (v["final_returns"] for v in data["variants"])
+    assert vs_first["p_above"] == improvement_estimate(later, first).to_dict()
 
 
 @pytest.mark.parametrize(
@@ -109,12 +120,29 @@ def test_compare_on_ray_without_ray_says_how_to_install_it(monkeypatch, capsys):
     assert "requirements-ray.txt" in err and len(err.splitlines()) == 1
 
 
+@pytest.mark.parametrize(
+    ("p", "says"),
+    [((0.5, None, None), "one seed is too few to tell them apart"),
+     ((0.6, 0.2, 0.9), "on 5 seeds we cannot tell them apart"),
+     ((0.96, 0.8, 1.0), "**b** ends above **a** more often than not, on 5 seeds"),
+     ((0.04, 0.0, 0.2), "**b** ends below **a** more often than not, on 5 seeds"),
+     ((0.0, 0.0, 0.0), "every run of **b** ended below every run of **a**, on 5 seeds")],
+)  # fmt: skip
+def test_the_verdict_tells_two_variants_apart_only_when_the_interval_leaves_out_a_half(p, says):
+    estimate = dict(zip(("value", "low", "high"), p, strict=True))
+    entry = {"variant": "b", "first": "a", "p_above": estimate}
+    text = verdict(entry, 5)
+    assert text.startswith("A run of **b** ends above a run of **a** with probability")
+    assert says in text, text
+
+
 def test_without_a_solve_line_the_sentences_and_table_speak_of_returns_only():
     evals = [{"step": 500, "return_mean": 120.0}]
     runs = [{"seed": 0, "evals": evals, "solved_step": None, "diverged_at": None}]
-    v = {"name": "ddpg", "about": "", "runs": runs, "solved": 0, "median_solved_step": None}
+    v = {"name": "ddpg", "about": "", "runs": runs, "solved": 0, "median_solved_step": None,
+         "final_returns": [120.0], "final_return_iqm": iqm_estimate([120.0]).to_dict()}  # fmt: skip
     result = {"env": "Walker2d-v5", "steps": 500, "seeds": 1, "variants": [v]}  # no threshold
     assert sentence(v, v, result) == (
-        "**ddpg**: its last evaluation's greedy return averages 120 over the seeds."
+        "**ddpg**: the IQM of its seeds' last greedy returns is 120."  # one seed: no interval
     )
     assert summary_rows(result)[0]["solved"] == "no solve line"

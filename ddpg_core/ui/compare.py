@@ -30,6 +30,15 @@ from ddpg_core.ui.live import (
 )
 from ddpg_core.ui.worker import LiveRun, Mirror
 
+IQM_NOTE = (
+    "IQM, the interquartile mean: the mean of the middle half of the seeds' last greedy "
+    "returns, which one odd seed moves less than the mean. In brackets, a 95 % bootstrap "
+    "interval: how far the IQM, or the probability that a run of one variant ends above a "
+    "run of the other, could move on other seeds (Agarwal et al., 2021). It is not the "
+    "spread of the runs: the chart shows every seed. When the probability's interval holds "
+    "1/2, these seeds cannot tell the two variants apart."
+)
+
 
 def _itself(build: Build) -> Build:
     return build  # a Comparison is its own job
@@ -118,6 +127,10 @@ def _what_it_shows(result: dict) -> None:
     st.markdown("**What this run shows**")
     base = result["variants"][0]
     st.markdown("\n".join(f"- {compare.sentence(v, base, result)}" for v in result["variants"]))
+    verdicts = [compare.verdict(entry, result["seeds"]) for entry in result["against_first"]]
+    if verdicts:
+        st.markdown("\n".join(f"- {text}" for text in verdicts))
+    st.caption(IQM_NOTE)
     for a, b, why in compare.identical_pairs(result):
         st.caption(f"{a} and {b} gave identical greedy returns at every evaluation, seed for "
                    f"seed. {why}")  # fmt: skip
