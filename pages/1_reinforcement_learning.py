@@ -60,9 +60,15 @@ st.markdown(
     "A discount γ < 1 makes rewards far ahead count less, and keeps this infinite sum finite "
     "for a task that could go on forever. γ = 1 is allowed only when every episode ends, "
     "at some final step T; then the sum stops there: $G_t = \\sum_{k=0}^{T-t-1} r_{t+k+1}$. "
-    "The best policy $\\pi^*$ is the one with the largest expected return:"
+    "A best policy $\\pi^*$ has the largest expected return from the start states:"
 )
-st.latex(r"\pi^* = \arg\max_\pi \; \mathbb{E}_\pi\left[G_0\right]")
+st.latex(r"\pi^* \in \arg\max_\pi \; \mathbb{E}_\pi\left[G_0\right]")
+st.caption(
+    "Maximising from the start distribution alone could neglect states the start rarely "
+    "leads to. In a finite Markov decision process there is always a policy that is best "
+    "from every state at once (Sutton and Barto, section 3.6); the values below define "
+    "optimality that way."
+)
 
 
 # ---------------------------------------------------------------- you are the agent

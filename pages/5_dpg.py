@@ -150,7 +150,8 @@ with st.expander("Why the limit is the slope of $Q^\\mu$ (a Gaussian policy, one
         "$\\nabla_\\theta \\mu_\\theta(s)$ is an $n \\times m$ matrix (column $j$: the gradient "
         "of action component $j$) and $\\nabla_a Q$ an $m$-vector; their product is one "
         "number per weight. For the pendulum $m = 1$ and the order does not matter; for a "
-        "robot with many joints it does."
+        "robot with many joints it does (written the other way round, as the DDPG paper "
+        "does in lesson 6, the Jacobian stands untransposed, $m \\times n$)."
     )
 
 # ---------------------------------------------------------------- the critic
@@ -193,9 +194,13 @@ st.markdown(
     "action $\\beta$ took by $\\pi_\\theta(a \\mid s) / \\beta(a \\mid s)$. The deterministic "
     "gradient has no average over actions: it evaluates the slope at $\\mu_\\theta(s)$, "
     "computed, whatever action $\\beta$ took there. The critic's target also uses "
-    "$\\mu_\\theta(s')$, not the next action $\\beta$ took. So any states will do: the one "
-    "just visited, or a **minibatch** of states from a replay buffer, visited by older "
-    "versions of $\\beta$. That is what makes DDPG's replay legitimate (lesson 6)."
+    "$\\mu_\\theta(s')$, not the next action $\\beta$ took. So the update can use states "
+    "any behaviour visited: the one just visited, or a **minibatch** from a replay buffer, "
+    "visited by older versions of $\\beta$. That is why DDPG may learn from replay "
+    "(lesson 6), with two costs. What it climbs is $J_\\beta$, the actor's value over the "
+    "behaviour's states, and only approximately (the ≈, below). And the slope is the "
+    "critic's at $a = \\mu_\\theta(s)$, which the critic knows only where the buffer holds "
+    "actions near it: far from them, its slope is extrapolation (Fujimoto et al., 2019)."
 )
 st.caption(
     "$J_\\beta(\\mu_\\theta)$ averages the actor's value $V^\\mu$ over the behaviour's "
@@ -263,8 +268,11 @@ st.subheader("Train it: online DPG")
 st.markdown(
     "This page's actor-critic starts **online**: after every step, one critic step and one "
     "actor step on the transition just seen ($N = 1$), with the target $y$ computed by the "
-    "very networks being updated. The gradient is the right one, yet online DPG **does not "
-    "learn Pendulum**. We measured it on seeds 0, 1 and 2 for 20,000 steps each "
+    "very networks being updated. The actor follows the deterministic policy gradient with "
+    "the critic's slope $\\nabla_a Q$ in place of $\\nabla_a Q^\\mu$ (exact for a "
+    "*compatible* critic fitted to that slope, Silver et al., 2014, section 4.3; a neural "
+    "critic fitted to Q values is at best close), yet online DPG **does not learn "
+    "Pendulum**. We measured it on seeds 0, 1 and 2 for 20,000 steps each "
     "(`bench/learning.py dpg-pendulum`, greedy evaluations on 10 fixed starts every 2,000 "
     "steps): best mean returns −879, −1,363 and −996, final −1,124, −1,393 and −996. Random "
     "actions score about −1,200; solved is −200."

@@ -229,12 +229,13 @@ def diagnostics(trainer: Trainer) -> None:
          "cart-poles, 1,000 on InvertedPendulum) cuts an episode it adds γ^(T−t) Q(s_T, "
          "μ(s_T)), as the critic's own target does. A right critic lies on it; blue above "
          "orange is overestimation (the paper's figure 3 asks the same question)."),
-        (viz.losses_chart, logged, "The critic loss is the mean squared TD error; it never "
-         "reaches 0 because its target moves. The actor loss is −Q(s, μ(s)) on the minibatch: "
-         "it tracks the critic's scale, not how good the policy is. On Pendulum, whose rewards "
-         "are negative, it usually rises first, while the critic learns how negative the "
-         "returns are, then falls as they improve; on the cart-poles and InvertedPendulum, "
-         "whose rewards are positive, it falls as Q grows."),
+        (viz.losses_chart, logged, "The critic loss is the mean squared TD error. It never "
+         "reaches 0: its target moves, a network of this size cannot fit Q exactly, and each "
+         "minibatch is another sample of transitions. The actor loss is −Q(s, μ(s)) on the "
+         "minibatch: it tracks the critic's scale, not how good the policy is. On Pendulum, "
+         "whose rewards are negative, it usually rises first, while the critic learns how "
+         "negative the returns are, then falls as they improve; on the cart-poles and "
+         "InvertedPendulum, whose rewards are positive, it falls as Q grows."),
         (viz.target_distance_chart, logged, "How far the targets θ′ trail the online weights "
          "θ. Small τ: far behind, slow and steady. τ = 1: the targets are the online networks "
          "(distance 0). A hard copy every C updates: a saw tooth, back to 0 at each copy."),
@@ -344,7 +345,11 @@ equation_beside_code(
     DDPGAgent.actor_loss,
     "The deterministic policy gradient: the critic's slope ∂Q/∂a, chained into the actor's "
     "weights. There is no ∇ log π: that term belongs to the *stochastic* policy gradient, "
-    "which the report's section 3 writes by mistake.",
+    "which the report's section 3 writes by mistake. The paper writes the factors in this "
+    "order, ∂Q/∂a as a row of m numbers (one per action component) times the m × n "
+    "Jacobian of μ (n weights); lesson 5 writes Silver et al.'s, ∇θμ · ∇ₐQ, with that "
+    "Jacobian transposed (n × m) times ∂Q/∂a as a column. The same n numbers, one per "
+    "weight.",
 )  # fmt: skip
 equation_beside_code(
     r"\begin{aligned}\theta^{Q'} &\leftarrow \tau\,\theta^{Q} + (1-\tau)\,\theta^{Q'}\\"
@@ -365,7 +370,9 @@ equation_beside_code(
     (DDPGAgent.act, OrnsteinUhlenbeckNoise.__call__),
     "Exploration adds noise to the deterministic action, scaled by h, half the action range "
     "(2 N·m on Pendulum), and clips the sum to the range. The paper's Ornstein-Uhlenbeck "
-    "noise is correlated in time, which suits inertial systems like a pendulum; here Δt = 1 "
+    "noise is correlated in time, which the paper argues suits inertial systems like a "
+    "pendulum (TD3 and Spinning Up use uncorrelated Gaussian noise instead, and on Pendulum "
+    "this course's fast preset does, and learns; so does its σ = 0 experiment); here Δt = 1 "
     "env step, so it wanders with a spread of σ/√(2θ_OU − θ_OU²), about 0.38 for the "
     "paper's θ_OU = 0.15, σ = 0.2. The fast preset uses Gaussian noise instead, "
     "$\\mathcal{N}_t = \\sigma\\varepsilon_t$, drawn afresh every step (σ = 0.1; the cart "
@@ -375,9 +382,18 @@ equation_beside_code(
 
 st.subheader("What else the paper used")
 st.markdown(
-    "- **Batch normalisation** of the layers' inputs, so one set of hyperparameters works "
-    "across tasks whose observations have very different scales (the sidebar's *batch "
-    "normalisation*; the paper used it on its low-dimensional tasks).\n"
+    "- **Batch normalisation**, so one set of hyperparameters works across tasks whose "
+    "observations have very different scales (the sidebar's *batch normalisation*). The "
+    "paper normalises the state input, every layer of the actor and the critic's layers "
+    "before the action joins. This code (`ddpg_core/nets.py`) normalises each hidden "
+    "layer's output (the actor's, and the critic's layer before the action) but not the "
+    "raw state. Batch norm also acts in two modes: while learning it uses each "
+    "minibatch's own statistics, while acting and evaluating running averages of them, so "
+    "the actor that acts is not exactly the one the last gradient step moved.\n"
+    "- **Random actions first?** Not in the paper's Algorithm 1: it acts with μ + 𝒩 from "
+    "the first step. Uniformly random actions for the first steps, to fill the buffer, "
+    "are Spinning Up's addition, as in this course's presets (500 steps on Pendulum); the "
+    "*paper* preset keeps 64, only enough for its first minibatch.\n"
     "- **Small final layers**: the last layers of actor and critic start from "
     "U(−3·10⁻³, 3·10⁻³), so the first actions and Q values are near zero "
     "(`ddpg_core/nets.py`, `FINAL_LAYER_BOUND`); the other layers from "
