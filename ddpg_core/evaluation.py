@@ -68,10 +68,10 @@ class GreedyRollout:
 
     ``act(obs, rows)`` gives the greedy actions of the envs ``rows`` (those still playing)
     from every env's observation ``obs``: one agent's batched act, or the batched engine's
-    for K agents at once (env i of agent k at row k E + i, ``starts`` = E). Env i of each
-    agent starts from ``EVAL_SEED + i``. When ``done``, ``traces[i]`` holds env i's
-    episode as (s_t, a_t, r_t) and ``cuts[i]`` the state where a time limit cut it (None
-    where it terminated). ``watch``: as ``run_greedy_episodes``.
+    for several agents at once (``starts`` = E: env i of the j-th agent evaluated at row
+    j E + i). Env i of each agent starts from ``EVAL_SEED + i``. When ``done``,
+    ``traces[i]`` holds env i's episode as (s_t, a_t, r_t) and ``cuts[i]`` the state where a
+    time limit cut it (None where it terminated). ``watch``: as ``run_greedy_episodes``.
     """
 
     def __init__(

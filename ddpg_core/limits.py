@@ -10,7 +10,8 @@ so those are the units to bound. Their cost, in seconds of one core of this repo
 2-core machine, is modelled as
 
     env step         = Σ_agents  U · (γ + B · (α · MACs + β · units))
-    evaluation step  = Σ_agents  E · (γ_env + α/3 · MACs)     (one time step of all episodes)
+    evaluation step  = Σ_agents  E · (γ_env + α/3 · MACs)     (one time step of all episodes:
+                                                           an upper bound, summed over batches)
     evaluation       = T · E · (γ_env + α/3 · MACs)           (one agent: E greedy episodes)
 
 with U updates per step, B transitions per minibatch, MACs the multiply-adds of one
@@ -93,14 +94,23 @@ def check_comparison(configs: Sequence[DDPGConfig], env_id: str, episodes: int) 
             f"its networks have layers of {wide:,} units, and a learner's network has at most "
             f"{MAX_UNITS:,} units per layer (hidden_sizes=256-256, say)"
         )
-    evaluation_step = sum(_eval_step_seconds(c, env_id, episodes) for c in configs)
-    step = max(step_seconds(configs, env_id), evaluation_step)
+    step = step_seconds(configs, env_id)
     if step > STEP_S:
         raise LimitError(
             f"it would take about {step:.2g} s of a trainer per env step (all {len(configs)} "
             f"agents), and a learner may use {STEP_S:g} s, so that everyone's turn stays "
             "responsive: use fewer seeds or variants, smaller minibatches, fewer updates per "
             "step or smaller networks"
+        )
+    # every agent in one evaluation step: an upper bound (a batch of at most MAX_BATCH
+    # agents is one unit; a single Trainer's evaluation is bounded below)
+    evaluation_step = sum(_eval_step_seconds(c, env_id, episodes) for c in configs)
+    if evaluation_step > STEP_S:
+        raise LimitError(
+            f"one time step of its evaluation would take about {evaluation_step:.2g} s of a "
+            f"trainer (all {len(configs)} agents' {episodes} episodes), and a learner may use "
+            f"{STEP_S:g} s: use fewer seeds or variants, fewer evaluation episodes or smaller "
+            "networks"
         )
     slowest = max(eval_seconds(c, env_id, episodes) for c in configs)
     if slowest > EVAL_S:

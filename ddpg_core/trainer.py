@@ -174,8 +174,9 @@ class Trainer:
         evaluation whose mean return reaches ``until_return``; with ``budget_s``, return after
         about that many seconds (one env step at least). Whether the run has finished.
 
-        The one "train until N steps or solved" loop: the command line, the guided
-        experiments, Compare's single agents, the benches and the learning tests call it.
+        The one "train until N steps or solved" loop of a single agent: the command line,
+        the guided experiments' single runs (``arms.ArmRun``), Compare's single agents, the
+        benches and the learning tests call it (a batch of agents has ``arms.ArmBatch``).
         Chunks end at each evaluation, so a run stops at the evaluation that reached the line.
         """
         deadline = math.inf if budget_s is None else time.perf_counter() + budget_s

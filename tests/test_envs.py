@@ -482,3 +482,6 @@ def test_make_vec_of_the_package_pendulum_steps_as_gymnasiums_sync_vector_env():
             for got, want in zip(ours.step(a)[:4], sync.step(a)[:4], strict=True):
                 np.testing.assert_array_equal(got, want, err_msg=str(t))
     assert solve_threshold(PENDULUM_VECTOR_ID) == solve_threshold("Pendulum-v1") == -200.0
+    for bad in (dict(seed=[1, 2]), dict(seed=[1, None, 3]), dict(options={"reset_mask": 1})):
+        with pytest.raises(ValueError, match=r"seed per env|no options"):
+            ours.reset(**bad)

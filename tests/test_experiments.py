@@ -86,7 +86,33 @@ def test_an_arm_trains_to_the_same_numbers_beside_any_other_arm(monkeypatch):
         both = [base, change] if first else [change, base]  # base first, then second
         runs.append(arms.train_arms(both, range(10), 150, lambda f, _: None, eval_every=50))
     assert runs[0]["base"] == runs[1]["base"]
-    assert runs[0]["change"] != runs[1]["change"]
+
+
+def _evals(*returns: float) -> list[dict]:
+    return [{"step": 100 * (i + 1), "return_mean": r, "wall_s": 0.0} for i, r in enumerate(returns)]
+
+
+@pytest.mark.parametrize(
+    ("returns", "diverged_at", "stop", "want"),
+    [((-900, -150, -120), None, True, (200, 200, False, -150)),  # ends at its solve
+     ((-900, -150, -120), None, False, (1_000, 200, False, -120)),  # trains to the end
+     ((-900, -150), 250, True, (200, 200, False, -150)),  # solved first: no divergence
+     ((-900, -150), 250, False, (250, 200, True, -150)),  # solved, then diverged
+     ((-900, -800), 250, True, (250, None, True, -800))],  # diverged unsolved
+)  # fmt: skip
+def test_a_batched_run_is_the_seed_run_a_single_trainer_would_report(returns, diverged_at, stop,
+                                                                     want):  # fmt: skip
+    """(steps, solved_step, diverged, final_return) as ``ArmRun`` has them from its Trainer:
+    stopping at the solve, or training on to the budget or the divergence."""
+    from ddpg_core.batched import AgentRun
+    from ddpg_core.experiments import arms
+
+    config = get_algo("ddpg").config()
+    job = arms.ArmBatch([(arms.Arm("d", "ddpg"), 0), (arms.Arm("d", "ddpg"), 1)], 1_000, 100,
+                        1, stop, [config] * 2)  # fmt: skip
+    run = job._seed_run(AgentRun(config, 0, _evals(*returns), diverged_at))
+    assert (run.steps, run.solved_step, run.diverged, run.final_return) == want
+    assert run.last_eval["return_mean"] == want[3] and "wall_s" not in run.last_eval
 
 
 def test_a_batch_ends_each_run_at_its_first_solved_evaluation_and_stops_when_all_have(monkeypatch):

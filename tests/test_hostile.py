@@ -41,7 +41,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as hs
 from streamlit.testing.v1 import AppTest
 
-from ddpg_core import cli, planning, pool, snapshot
+from ddpg_core import cli, limits, planning, pool, snapshot
 from ddpg_core.agents import get_algo
 from ddpg_core.checkpoint import (
     CheckpointError,
@@ -200,6 +200,15 @@ def test_a_compare_link_beyond_a_learners_limits_is_refused_on_the_page():
         assert not at.exception
         assert [e.value for e in at.error if says in e.value], [e.value for e in at.error]
         assert "compare.train" not in {b.key for b in at.button}  # nothing to start
+
+
+def test_an_evaluation_whose_one_time_step_is_too_long_is_refused_by_name():
+    """Many agents' many episodes step together in a batched evaluation: that time step is
+    bounded as an env step is, and the message says which one it is."""
+    configs = [get_algo("ddpg").config()] * 20
+    limits.check_comparison(configs, "Pendulum-v1", 10)  # the page's own episodes fit
+    with pytest.raises(limits.LimitError, match="one time step of its evaluation"):
+        limits.check_comparison(configs, "Pendulum-v1", 1_000)
 
 
 def test_the_compare_pages_own_largest_settings_fit_a_learners_limits():

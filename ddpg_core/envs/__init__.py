@@ -52,7 +52,8 @@ PENDULUM_VECTOR_ID = "ddpg_core/Pendulum-v1"  # for gym.make_vec (envs.vector.Pe
 
 
 def _register() -> None:
-    """Register the cart-poles with gymnasium, unless already there (a re-import, a reload)."""
+    """Register the cart-poles and the vectorised pendulum's id with gymnasium, unless
+    already there (a re-import, a reload)."""
     # balance: 95 % of the 500 an episode can earn (CartPole-v1's 475 of 500); swing-up:
     # 80 %, as the pole must first be swung up, which takes part of every episode
     for env_id, task, reward_threshold in (
@@ -115,6 +116,7 @@ def _cart_pole_view(env_id: str) -> AngleView:
 ANGLE_VIEWS: dict[str, AngleView] = {
     # [theta, theta_dot] over Pendulum's own bounds: [-pi, pi) x [-8, 8]
     "Pendulum-v1": AngleView(0),
+    PENDULUM_VECTOR_ID: AngleView(0),  # the same pendulum
     # [x, x_dot, theta, theta_dot] over CART_POLE_BOUNDS (x, x_dot and theta_dot scaled as
     # CartPoleEnv.observe does)
     BALANCE_ID: _cart_pole_view(BALANCE_ID),
@@ -135,7 +137,7 @@ def make_env(
     - `discrete_actions=n`: `DiscretizeAction(env, n)`, n evenly spaced actions per
       dimension from low to high. None (default): continuous actions.
     - `discrete_obs=bins` (an int, or one per dimension): for the ids in `ANGLE_VIEWS`
-      (Pendulum-v1 and the two cart-poles) first `AngleObservation`, then
+      (the pendulum and the two cart-poles) first `AngleObservation`, then
       `DiscretizeObservation` over that view's bounds; for any other id,
       `DiscretizeObservation` over the raw observation space's bounds, which must be finite.
       None (default): continuous observations.

@@ -119,8 +119,10 @@ class PendulumVectorEnv(gym.vector.VectorEnv):
     ``ddpg_core/Pendulum-v1`` (``envs._register``), so that
     ``gym.make_vec("ddpg_core/Pendulum-v1", K)`` steps as
     ``gym.make_vec("Pendulum-v1", K, vectorization_mode="sync")`` does: ``reset(seed=s)``
-    seeds env i with s + i, and an env that ended is reset at the next ``step`` (gymnasium's
-    next-step autoreset: that step gives its fresh start, reward 0 and no flags).
+    seeds env i with s + i (a list: one int per env), ``reset()`` goes on with each env's
+    stream, and an env that ended is reset at the next ``step`` (gymnasium's next-step
+    autoreset: that step gives its fresh start, reward 0 and no flags). Not offered: a
+    partial reset (``options``), ``None`` in a list of seeds, rendering, another g.
     ``tests/test_envs.py`` compares the two step for step."""
 
     metadata: ClassVar[dict] = {"autoreset_mode": AutoresetMode.NEXT_STEP}
@@ -137,8 +139,12 @@ class PendulumVectorEnv(gym.vector.VectorEnv):
         self.ended = np.zeros(num_envs, bool)
 
     def reset(self, *, seed: int | Sequence[int] | None = None, options: dict | None = None):
+        if options:
+            raise ValueError("PendulumVectorEnv resets every env: it takes no options")
         if seed is not None:
             seeds = [seed + i for i in range(self.num_envs)] if isinstance(seed, int) else seed
+            if len(seeds) != self.num_envs or any(s is None for s in seeds):
+                raise ValueError(f"reset needs one int seed per env ({self.num_envs})")
             self.arrays = PendulumArrays(seeds, self.time_limit)
         self.ended[:] = False
         return self.arrays.reset(), {}

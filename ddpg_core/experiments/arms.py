@@ -23,6 +23,7 @@ from typing import Any
 
 from ddpg_core.agents import get_algo
 from ddpg_core.batched import MAX_BATCH, AgentRun, BatchedDDPG, stacks
+from ddpg_core.config import ConfigError
 from ddpg_core.evaluation import first_solved, solve_threshold
 from ddpg_core.experiments import Progress
 from ddpg_core.pool import RemoteRun, default_pool
@@ -119,8 +120,8 @@ class ArmBatch:
     """DDPG (arm, seed) runs whose configs share a batch key, as one job of the batched
     engine (``ddpg_core.batched``, one ``BatchedDDPG``): the same SeedRuns as ``ArmRun``'s,
     one per member. With ``stop_when_solved`` a run ends at its first solved evaluation,
-    while the engine trains on until every agent has solved or diverged: no agent's
-    numbers depend on another's, so what it does after its end changes nothing."""
+    while the engine trains on until every agent has solved or diverged: a run is what its
+    agent did up to its end, so what the agent does after changes nothing."""
 
     def __init__(self, members: Sequence[Member], steps: int, eval_every: int,
                  eval_episodes: int, stop_when_solved: bool, configs: list) -> None:  # fmt: skip
@@ -159,9 +160,9 @@ class ArmBatch:
     def _seed_run(self, run: AgentRun) -> SeedRun:
         end = self._end(run)
         evals = [e for e in run.evals if end is None or e["step"] <= end]
-        solved = first_solved(evals, self.env_id)
-        return _seed_run(run.seed, end or self.steps, evals, solved,
-                         run.diverged_at is not None and solved is None)  # fmt: skip
+        diverged = run.diverged_at is not None and end == run.diverged_at
+        return _seed_run(run.seed, end or self.steps, evals, first_solved(evals, self.env_id),
+                         diverged)  # fmt: skip
 
     def pause(self) -> None:
         """Nothing to do: an experiment's runs are not paused by a page."""
@@ -191,7 +192,10 @@ def train_arms(
     training now for another caller is waited for, not started twice. ``RuntimeError``
     (with the worker's message) if a run fails."""
     options = (steps, eval_every, eval_episodes, stop_when_solved)
-    wanted = [(arm, seed, key) for arm in arms for seed, key in _keys(arm, seeds, options)]
+    try:
+        wanted = [(arm, seed, key) for arm in arms for seed, key in _keys(arm, seeds, options)]
+    except ConfigError as err:  # a bad arm
+        raise RuntimeError(str(err)) from err
     todo = {key: (arm, seed) for arm, seed, key in wanted if key not in _TRAINED}
     flights: list[_Flight] = []
     try:
@@ -205,7 +209,8 @@ def train_arms(
         for flight in flights:
             flight.ready.wait()
             if flight.run is None:
-                raise RuntimeError(str(flight.error or "the run could not start"))
+                why = str(flight.error or "the run could not start")
+                raise RuntimeError(why) from flight.error
         keys, total = [key for *_, key in wanted], len(wanted) * steps
         _wait(flights, keys, steps, lambda done, now: progress(done / total, now))
     finally:
@@ -286,11 +291,13 @@ def _open(flight: _Flight, members: list[Member], options: tuple) -> None:
             build, config = partial(ArmRun, *members[0], *options), configs[0]
         flight.run = default_pool().open(build, config, arm_snapshot)
         flight.run.call("start")
-    except Exception as err:
+    except BaseException as err:
         flight.error = err
         if flight.run is not None:
             flight.run.close()
             flight.run = None
+        if not isinstance(err, Exception):
+            raise  # an interrupt: those who joined are told "the run could not start"
     finally:
         flight.ready.set()
 

@@ -25,9 +25,9 @@ OUTCOMES = (
 )
 
 
-def settings(seeds: Sequence[int]) -> str:
+def settings() -> str:
     return (
-        f"the fast preset on Pendulum-v1 beside the change, seeds {seeds[0]}–{seeds[-1]}, up "
+        f"the fast preset on Pendulum-v1 beside the change, seeds {SEEDS[0]}–{SEEDS[-1]}, up "
         f"to {STEPS:,} steps each (a run stops once solved), greedy evaluation every 500 steps"
     )
 
@@ -43,13 +43,11 @@ def outcome(base: Sequence[SeedRun], changed: Sequence[SeedRun]) -> int:
     return 1 if k < len(changed) or slow else 0
 
 
-def against_default(
-    change: Arm, why: str, seeds: Sequence[int] = SEEDS
-) -> Callable[[Progress], Result]:
+def against_default(change: Arm, why: str) -> Callable[[Progress], Result]:
     """A run(progress) that trains the default and ``change`` and explains the outcome."""
 
     def run(progress: Progress) -> Result:
-        cmp = compare(DEFAULT, change, seeds, STEPS, progress)
+        cmp = compare(DEFAULT, change, SEEDS, STEPS, progress)
         found = outcome(cmp.base, cmp.changed)
         return Result(found, cmp.measured, why, cmp.rows)
 
@@ -62,12 +60,11 @@ def experiment(
     change: Arm,
     expected: int,
     why: str,
-    seeds: Sequence[int] = SEEDS,
     seconds: float = 19,  # bench/experiment_time.py: from a fresh server, with the default arm
 ) -> Experiment:
     return Experiment(
         key=f"ddpg.{key}", lesson="ddpg", question=question, outcomes=OUTCOMES,
-        settings=f"{change.label}: {settings(seeds)}", run=against_default(change, why, seeds),
+        settings=f"{change.label}: {settings()}", run=against_default(change, why),
         expected=expected, seconds=seconds,
     )  # fmt: skip
 
@@ -100,8 +97,8 @@ EXPERIMENTS: tuple[Experiment, ...] = (
         "such steps, while the soft update lets what the critic learns reach its targets "
         "within about 1/τ ≈ 33 updates, a little at every step. Lesson 4's DQN also copies "
         "every 500 steps and learns Pendulum's 9 torques in about 6,000 steps; here the actor "
-        "also climbs the critic at every update, and 11 copies are too few for most seeds: "
-        "the few that reach the line get there late. Try C = 100 "
+        "also climbs the critic at every update, and 11 copies are too few: nearly every "
+        "seed falls short of the line in 6,000 steps. Try C = 100 "
         "in the sidebar: in our runs (seeds 0–2) it solved at 2,500–3,000 steps.",
     ),
     experiment(
