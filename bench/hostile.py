@@ -50,6 +50,7 @@ import torch
 from ddpg_core import compare, limits, pool, snapshot
 from ddpg_core.agents import get_algo
 from ddpg_core.batched import BatchedDDPG
+from ddpg_core.callbacks import StateRecorder
 from ddpg_core.checkpoint import (
     CheckpointError,
     check_in_child,
@@ -58,6 +59,7 @@ from ddpg_core.checkpoint import (
     trainer_from_checkpoint,
 )
 from ddpg_core.compare import Comparison, ComparisonSpec, learner_limits, variant
+from ddpg_core.instruments.timeline import Timeline
 from ddpg_core.nets import set_torch_threads
 from ddpg_core.planning import Episode, MPCConfig, PlannerJob, planner_snapshot
 from ddpg_core.trainer import Trainer, recipe
@@ -191,7 +193,7 @@ def _jobs() -> dict[str, tuple]:
     """name -> (build, config, snapshot_fn, since) of each job at the page's largest
     settings, synced as its page syncs it (since: a fresh replica's mark)."""
     ddpg = get_algo("ddpg").config("paper", batch_size=256)
-    live = recipe("ddpg", "Pendulum-v1", record_states=True, look_inside=True)
+    live = recipe("ddpg", "Pendulum-v1", callbacks=(StateRecorder, Timeline))
     named = ComparisonSpec("Pendulum-v1", LARGEST_COMPARE, 10, 20_000)
     custom = _largest_custom()
     heavy = ComparisonSpec("Pendulum-v1", (*LARGEST_COMPARE[1:], custom), 10, 20_000)

@@ -13,6 +13,7 @@ from __future__ import annotations
 from bench.figure_cost import ms_per_call as ms
 from ddpg_core.agents import get_algo
 from ddpg_core.instruments.replay import buffer_view
+from ddpg_core.instruments.timeline import Timeline
 from ddpg_core.instruments.update import traced_update
 from ddpg_core.nets import set_torch_threads
 from ddpg_core.trainer import Trainer
@@ -22,12 +23,13 @@ def main() -> None:
     set_torch_threads(1)
     for preset in ("fast", "paper"):
         config = get_algo("ddpg").config(preset)
-        trainer = Trainer("ddpg", config, "Pendulum-v1", look_inside=True, eval_every=100,
+        trainer = Trainer("ddpg", config, "Pendulum-v1", callbacks=(Timeline,), eval_every=100,
                           eval_episodes=1)  # fmt: skip
         trainer.run(steps=300)
-        size = trainer.timeline.snapshots[-1].nbytes / 1e6
+        timeline = trainer.callback(Timeline)
+        size = timeline.snapshots[-1].nbytes / 1e6
         print(f"{preset}: one snapshot {size:.3f} MB; the timeline keeps at most "
-              f"{trainer.timeline.limit} ({trainer.timeline.limit * size:.1f} MB)")  # fmt: skip
+              f"{timeline.limit} ({timeline.limit * size:.1f} MB)")  # fmt: skip
     trainer = Trainer("ddpg", get_algo("ddpg").config(buffer_size=100_000), "Pendulum-v1")
     trainer.run(steps=2_000)
     buffer = trainer.buffer

@@ -36,6 +36,7 @@ from pathlib import Path
 from bench.appserver import children, cpu_s, learner_browser, running_app, visit_home
 from bench.browser_solve import env_steps, open_ddpg
 from ddpg_core.agents import get_algo
+from ddpg_core.callbacks import StateRecorder
 from ddpg_core.nets import set_torch_threads
 from ddpg_core.trainer import Trainer
 
@@ -57,7 +58,7 @@ def chromium_cpu_seconds() -> float:
 def headless_seconds(seed: int, start: int, end: int) -> tuple[float, float]:
     """(wall, CPU) seconds a trainer with the page's settings takes from ``start`` to ``end``."""
     trainer = Trainer("ddpg", get_algo("ddpg").config("fast"), "Pendulum-v1", seed,
-                      record_states=True)  # fmt: skip
+                      callbacks=(StateRecorder,))  # fmt: skip
     trainer.run(steps=start)
     began, cpu = time.perf_counter(), time.thread_time()
     trainer.run(steps=end - start)

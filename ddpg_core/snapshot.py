@@ -5,7 +5,7 @@ draws them.
 ``TrainerJob``, which holds what the buttons mean: Train trains until ``max_steps`` (the
 server's cap on one agent, ``MAX_STEPS``); Step trains ``n`` more steps, the last one's
 update recorded (``Trainer.run(record_last=True)``), in the same fair turns as Train;
-Pause, with ``look_inside``, takes one more recorded step (``Trainer.on_pause``). The page
+Pause, on a page that looks inside, takes one more recorded step. The page
 reaches it through these module functions, each ``pool``'s ``apply`` of a picklable
 function: ``set_steps``, ``configure``, ``checkpoint_file``, and ``on_trainer(fn)`` for
 any ``fn(trainer, ...)`` of the instruments. ``job(build)`` turns a Trainer recipe into
@@ -21,7 +21,7 @@ A snapshot holds the new tail of the History (episodes, evaluations, metric rows
 the counters, the current observation and physical state, the last episode's states, and
 the agent's weights without optimiser state (only when it learned since the mark), and
 the latest recorded update (``Trainer.last_update``) when it is new, and the timeline's new
-snapshots with the steps it keeps (``Trainer.timeline``). The
+snapshots with the steps it keeps (the trainer's ``Timeline``). The
 replica then reads as the trainer does: same History, same counters, same network outputs.
 The replay buffer, the optimisers and the random generators stay with the trainer.
 """
@@ -34,8 +34,11 @@ from typing import Any
 
 import numpy as np
 
+from ddpg_core.callbacks import StateRecorder
 from ddpg_core.checkpoint import checkpoint_bytes
 from ddpg_core.envs import physical_state, set_physical_state
+from ddpg_core.instruments.timeline import Timeline
+from ddpg_core.instruments.update import can_trace
 from ddpg_core.trainer import Trainer
 
 Mark = dict[str, Any]
@@ -62,8 +65,14 @@ class TrainerJob:
         return trainer.run(steps=left, budget_s=budget_s, record_last=self.until is not None)
 
     def pause(self) -> None:
+        """Pause. A page that looks inside (its trainer keeps a ``Timeline``) then, once
+        learning has begun, takes one more env step whose update is recorded, so a paused
+        run shows its last update's numbers."""
         self.until = None
-        self.trainer.on_pause()
+        trainer = self.trainer
+        learning = trainer.steps >= trainer.config.learning_starts and not trainer.diverged
+        if trainer.callback(Timeline) and learning and can_trace(trainer.agent):
+            trainer.run(steps=1, record_last=True)
 
 
 def job(build: Callable[[Any], Trainer]) -> Callable[[Any], TrainerJob]:
@@ -112,7 +121,7 @@ def mark(trainer: Trainer) -> Mark:
         "steps": trainer.steps,
         "updates": trainer.updates,
         "recorded": trainer.last_update.update if trainer.last_update else 0,
-        "timeline": trainer.timeline.steps if trainer.timeline else [],
+        "timeline": timeline.steps if (timeline := trainer.callback(Timeline)) else [],
     }
 
 
@@ -139,16 +148,17 @@ def snapshot(trainer: Trainer, since: Mark) -> Snapshot:
             "physical": physical_state(trainer.env),
             "episode": (trainer.ep_return, trainer.ep_len),
         }
-    if snap["episodes"]:
-        snap["last_episode_states"] = trainer.last_episode_states
+    states, timeline = trainer.callback(StateRecorder), trainer.callback(Timeline)
+    if snap["episodes"] and states:
+        snap["last_episode_states"] = states.last_episode_states
     if trainer.updates != since["updates"]:
         snap["agent"] = trainer.agent.drawing_state()
     if trainer.last_update and trainer.last_update.update != since["recorded"]:
         snap["last_update"] = trainer.last_update
-    if trainer.timeline and trainer.timeline.steps != since["timeline"]:
+    if timeline and timeline.steps != since["timeline"]:
         held = set(since["timeline"])
-        new = [s for s in trainer.timeline.snapshots if s.step not in held]
-        snap["timeline"] = (trainer.timeline.steps, trainer.timeline.every, new)
+        new = [s for s in timeline.snapshots if s.step not in held]
+        snap["timeline"] = (timeline.steps, timeline.every, new)
     return snap
 
 
@@ -168,12 +178,13 @@ def apply(replica: Trainer, snap: Snapshot) -> None:
         replica.ep_return, replica.ep_len = snap["episode"]
         set_physical_state(replica.env, np.asarray(snap["physical"]))
     if "last_episode_states" in snap:
-        replica.last_episode_states = snap["last_episode_states"]
+        replica.callback(StateRecorder).last_episode_states = snap["last_episode_states"]
     if "agent" in snap:
         replica.agent.load_drawing_state(snap["agent"])
     if "last_update" in snap:
         replica.last_update = snap["last_update"]
     if "timeline" in snap:
-        steps, replica.timeline.every, new = snap["timeline"]
-        by_step = {s.step: s for s in [*replica.timeline.snapshots, *new]}
-        replica.timeline.snapshots = [by_step[step] for step in steps]
+        timeline = replica.callback(Timeline)
+        steps, timeline.every, new = snap["timeline"]
+        by_step = {s.step: s for s in [*timeline.snapshots, *new]}
+        timeline.snapshots = [by_step[step] for step in steps]

@@ -11,7 +11,10 @@ grow far beyond what the rewards allow) is stopped and marked ``diverged``
 with a reason, instead of raising.
 
 The trainer knows agents only through ``agents.base.Agent``; how a run is judged
-(greedy episodes, "solved") lives in ``evaluation``.
+(greedy episodes, "solved") lives in ``evaluation``; what a page watches (the states of
+its episodes, the agent at its evaluations) are the instruments it registers, called at
+the hooks of ``ddpg_core.callbacks``. One update can be recorded (``record_last``,
+``update_once``: ``instruments.update``), for Step, Pause and "Do one update".
 """
 
 from __future__ import annotations
@@ -19,10 +22,10 @@ from __future__ import annotations
 import math
 import time
 from collections import deque
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from functools import partial
-from typing import Any
+from typing import Any, TypeVar
 
 import gymnasium as gym
 import numpy as np
@@ -30,14 +33,15 @@ import numpy as np
 from ddpg_core.agents import get_algo
 from ddpg_core.agents.base import Agent, AgentConfig
 from ddpg_core.buffers import ReplayBuffer
+from ddpg_core.callbacks import Callback
 from ddpg_core.config import ConfigError, structural_changes
 from ddpg_core.divergence import problem, q_limit
-from ddpg_core.envs import make_env, physical_state
+from ddpg_core.envs import make_env
 from ddpg_core.evaluation import evaluate, first_reaching, first_solved
-from ddpg_core.instruments.timeline import AgentSnapshot, Timeline, online_weights
 from ddpg_core.instruments.update import UpdateRecord, can_trace, traced_update
 
 NOISE_TRACE_LEN = 1_000
+C = TypeVar("C", bound=Callback)
 
 
 @dataclass
@@ -93,8 +97,7 @@ class Trainer:
         eval_every: int = 500,
         eval_episodes: int = 10,
         log_every: int = 100,
-        record_states: bool = False,
-        look_inside: bool = False,
+        callbacks: Sequence[type[Callback]] = (),
     ) -> None:
         self.algo = get_algo(algo)
         if not isinstance(config, self.algo.config_cls):
@@ -123,14 +126,16 @@ class Trainer:
         self._record_update = False  # record the next update (``instruments.update``)
         self.max_abs_reward = 1.0
         self._window: dict[str, list[float]] = {}
-        self.record_states = record_states
-        self.episode_states: list[np.ndarray] = []  # physical states of the episode under way
-        self.last_episode_states: list[np.ndarray] = []  # ... and of the last finished one
-        # the lessons' look-inside views: the agent at its evaluations, the update at a Pause
-        self.timeline = Timeline() if look_inside else None
+        # the instruments a page draws (``ddpg_core.callbacks``), each this trainer's own
+        self.callback_kinds = tuple(callbacks)
+        self.callbacks: list[Callback] = [kind() for kind in callbacks]
         self._start_episode(seed=int(env_seed))
 
     # ---------------------------------------------------------------- control
+    def callback(self, kind: type[C]) -> C | None:
+        """This trainer's instrument of ``kind`` (None if its page did not register one)."""
+        return next((c for c in self.callbacks if isinstance(c, kind)), None)
+
     @property
     def diverged(self) -> bool:
         return self.history.status == "diverged"
@@ -206,14 +211,6 @@ class Trainer:
             self.agent.configure(config)
             self.config = config
 
-    def on_pause(self) -> None:
-        """At a pause (``snapshot.TrainerJob.pause``), with ``look_inside``: once learning has
-        begun, one more env step whose update is recorded, so a paused run shows its last
-        update's numbers."""
-        learning = self.steps >= self.config.learning_starts and not self.diverged
-        if self.timeline is not None and learning and can_trace(self.agent):
-            self.run(steps=1, record_last=True)
-
     def update_once(self) -> UpdateRecord:
         """The "Do one update" button: exactly one learning step on a fresh minibatch, no
         env step, recorded (raises ConfigError when there is nothing to learn from)."""
@@ -277,8 +274,8 @@ class Trainer:
         self.ep_return += reward
         self.ep_len += 1
         self.steps += 1
-        if self.record_states:
-            self.episode_states.append(physical_state(self.env))
+        for instrument in self.callbacks:
+            instrument.on_step(self)
 
     def _trace_noise(self) -> None:
         """Keep the exploration noise of the step (agents that add noise), for its chart."""
@@ -327,8 +324,8 @@ class Trainer:
             {"step": self.steps, "return": self.ep_return, "length": self.ep_len}
         )
         self._start_episode()
-        if self.record_states:
-            self.last_episode_states, self.episode_states = self.episode_states, []
+        for instrument in self.callbacks:
+            instrument.on_episode_end(self)
 
     def _log(self) -> None:
         row: dict[str, float | None] = {"step": self.steps}
@@ -341,22 +338,19 @@ class Trainer:
 
     # ------------------------------------------------------------- evaluation
     def evaluate(self) -> dict[str, float]:
-        """Greedy episodes on fixed starts (``evaluation.evaluate``), logged in the History.
+        """Greedy episodes on fixed starts (``evaluation.evaluate``), logged in the History,
+        then handed to the instruments (``on_evaluate``).
 
         Also compares the critic's Q(s_t, a_t) along those episodes with the
-        discounted return actually obtained from s_t (the Monte Carlo return). With
-        ``look_inside``, the agent as it is now joins ``timeline``
-        (``instruments.timeline``).
+        discounted return actually obtained from s_t (the Monte Carlo return).
         """
-        episode: list[np.ndarray] | None = [] if self.timeline is not None else None
+        watched = any(instrument.watches_evaluation for instrument in self.callbacks)
+        episode: list[np.ndarray] | None = [] if watched else None
         row = evaluate(self.agent, self.eval_envs, self.config.gamma, self.steps, episode)
         row["wall_s"] = self.elapsed_s()  # evaluation time counts too
         self.history.evals.append(row)
-        if self.timeline is not None:
-            self.timeline.add(AgentSnapshot(
-                self.steps, len(self.history.evals) - 1, online_weights(self.agent), episode,
-                row["return_mean"],
-            ))  # fmt: skip
+        for instrument in self.callbacks:
+            instrument.on_evaluate(self, row, episode)
         return row
 
     def solved_eval(self) -> dict | None:

@@ -7,6 +7,7 @@ import streamlit as st
 
 from ddpg_core import viz
 from ddpg_core.agents import get_algo
+from ddpg_core.callbacks import StateRecorder
 from ddpg_core.config import ConfigError, field_help
 from ddpg_core.evaluation import EVAL_SEED, solve_threshold
 from ddpg_core.planning import (
@@ -362,7 +363,7 @@ st.markdown(
 
 
 build_ddpg = recipe(
-    "ddpg", ENV_ID, eval_every=EVAL_EVERY, eval_episodes=EVAL_STARTS, record_states=True
+    "ddpg", ENV_ID, eval_every=EVAL_EVERY, eval_episodes=EVAL_STARTS, callbacks=(StateRecorder,)
 )
 
 
@@ -379,7 +380,9 @@ def render_ddpg(trainer: Trainer) -> None:
     c3.metric("Time per action", f"{act_ms:.2f} ms", help="One forward pass of the actor μ(s).")
     st.plotly_chart(viz.returns_chart(trainer.history, SOLVED), key="mb.returns")
     st.plotly_chart(
-        viz.episode_animation(ENV_ID, trainer.last_episode_states, "Last training episode"),
+        viz.episode_animation(
+            ENV_ID, trainer.callback(StateRecorder).last_episode_states, "Last training episode"
+        ),
         key="mb.episode",
     )
     cost_table(trainer, act_ms)

@@ -6,6 +6,7 @@ from ddpg_core import probe, viz
 from ddpg_core.agents import DQNAgent, get_algo
 from ddpg_core.envs import action_values
 from ddpg_core.evaluation import solve_threshold
+from ddpg_core.instruments.timeline import Timeline
 from ddpg_core.trainer import Trainer, recipe
 from ddpg_core.ui import (
     Drawing,
@@ -165,7 +166,7 @@ with st.sidebar:
 config = make_config("dqn", **changes)
 
 
-build = recipe("dqn", ENV_ID, seed, eval_every=1_000, eval_episodes=5, look_inside=True)
+build = recipe("dqn", ENV_ID, seed, eval_every=1_000, eval_episodes=5, callbacks=(Timeline,))
 
 
 # ---------------------------------------------------------------------- the run

@@ -8,10 +8,12 @@ import streamlit as st
 from ddpg_core import probe, viz
 from ddpg_core.agents import DDPGAgent, get_algo
 from ddpg_core.agents.ddpg import make_noise, preset_for
+from ddpg_core.callbacks import StateRecorder
 from ddpg_core.envs import BALANCE_ID, SWINGUP_ID
 from ddpg_core.envs.views import ANGLE_GRIDS
 from ddpg_core.evaluation import solve_threshold
 from ddpg_core.exploration import OrnsteinUhlenbeckNoise
+from ddpg_core.instruments.timeline import Timeline
 from ddpg_core.trainer import Trainer, recipe, replay_buffer
 from ddpg_core.ui import (
     Drawing,
@@ -196,7 +198,7 @@ CART_RUNS = {
 }
 
 # evaluation as bench/time_to_solve.py does it: every 500 steps, 10 fixed starts
-build = recipe("ddpg", env_id, seed, record_states=True, look_inside=True)
+build = recipe("ddpg", env_id, seed, callbacks=(StateRecorder, Timeline))
 
 
 # ---------------------------------------------------------------------- the run
@@ -259,7 +261,7 @@ def replay(trainer: Trainer) -> None:
         return
 
     def draw() -> tuple[bytes, str]:
-        states = trainer.last_episode_states
+        states = trainer.callback(StateRecorder).last_episode_states
         gif, speed = viz.episode_gif(env_id, states, max_s=REPLAY_S)
         note = (
             f"Episode {len(episodes)}: return {episodes[-1]['return']:.0f} in {len(states)} steps"

@@ -15,13 +15,15 @@ from ddpg_core.instruments.replay import buffer_view
 from ddpg_core.instruments.timeline import MAX_BYTES, MAX_SNAPSHOTS, AgentSnapshot, Timeline
 from ddpg_core.instruments.update import traced_update
 from ddpg_core.nets import descend
-from ddpg_core.snapshot import apply, mark, snapshot
+from ddpg_core.snapshot import TrainerJob, apply, mark, snapshot
 from ddpg_core.trainer import Trainer, recipe
 
 
 def _trainer(algo, steps, look_inside=False, **config):
+    """A trainer after ``steps``; ``look_inside``: with a Timeline, as the lessons' pages."""
     config = get_algo(algo).config(**config)
-    trainer = Trainer(algo, config, "Pendulum-v1", seed=1, look_inside=look_inside)
+    callbacks = (Timeline,) if look_inside else ()
+    trainer = Trainer(algo, config, "Pendulum-v1", seed=1, callbacks=callbacks)
     trainer.run(steps=steps)
     return trainer
 
@@ -177,13 +179,13 @@ def test_do_one_update_takes_a_knob_moved_while_paused():
 
 def test_pausing_records_one_more_step_once_learning_has_begun_where_a_page_looks_inside():
     warming = _trainer("ddpg", 100, look_inside=True)
-    warming.on_pause()
+    TrainerJob(warming).pause()
     assert warming.steps == 100 and warming.last_update is None
     learning = _trainer("ddpg", 600, look_inside=True)
-    learning.on_pause()
+    TrainerJob(learning).pause()
     assert learning.steps == 601 and learning.last_update.step == 601
     plain = _trainer("ddpg", 600)  # the other lessons: Pause takes no step
-    plain.on_pause()
+    TrainerJob(plain).pause()
     assert plain.steps == 600 and plain.last_update is None
 
 
@@ -216,29 +218,30 @@ def test_the_timeline_keeps_at_most_its_limit_evenly_spaced_and_the_newest():
 
 
 def test_large_networks_keep_fewer_snapshots_within_the_memory_bound():
-    trainer = Trainer("ddpg", get_algo("ddpg").config("paper"), "Pendulum-v1", look_inside=True,
-                      eval_every=10, eval_episodes=1)  # fmt: skip
+    trainer = Trainer("ddpg", get_algo("ddpg").config("paper"), "Pendulum-v1",
+                      callbacks=(Timeline,), eval_every=10, eval_episodes=1)  # fmt: skip
     trainer.run(steps=400)
-    timeline = trainer.timeline
+    timeline = trainer.callback(Timeline)
     assert timeline.limit == 16 and len(timeline.snapshots) <= 16
     assert timeline.nbytes <= MAX_BYTES
     small = _trainer("ddpg", 0, look_inside=True)
     small.evaluate()
-    assert small.timeline.limit == MAX_SNAPSHOTS
+    assert small.callback(Timeline).limit == MAX_SNAPSHOTS
 
 
 def test_a_replica_gets_the_timeline_and_the_last_update():
     config = get_algo("ddpg").config()
-    build = recipe("ddpg", "Pendulum-v1", seed=2, eval_every=200, look_inside=True)
+    build = recipe("ddpg", "Pendulum-v1", seed=2, eval_every=200, callbacks=(Timeline,))
     trainer, replica = build(config), build(config)
     for _ in range(4):
         trainer.run(steps=300, record_last=True)
         apply(replica, pickle.loads(pickle.dumps(snapshot(trainer, mark(replica)))))
-    assert replica.timeline.steps == trainer.timeline.steps == list(range(200, 1201, 200))
+    timeline = trainer.callback(Timeline)
+    assert replica.callback(Timeline).steps == timeline.steps == list(range(200, 1201, 200))
     assert replica.last_update.update == trainer.updates
     assert _same(replica.last_update.rows["td"], trainer.last_update.rows["td"])
     again = snapshot(trainer, mark(replica))
     assert "timeline" not in again and "last_update" not in again
-    state = trainer.timeline.snapshots[0].weights["actor"]
+    state = timeline.snapshots[0].weights["actor"]
     assert all(not t.requires_grad for t in state.values())
-    assert len(trainer.timeline.snapshots[-1].episode) == 201  # the reset state and 200 steps
+    assert len(timeline.snapshots[-1].episode) == 201  # the reset state and 200 steps

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from ddpg_core.agents import get_algo
+from ddpg_core.callbacks import StateRecorder
 from ddpg_core.snapshot import apply, mark, snapshot
 from ddpg_core.trainer import recipe
 
@@ -13,7 +14,7 @@ from ddpg_core.trainer import recipe
 @pytest.mark.parametrize("algo", ["ddpg", "dqn", "qlearning"])
 def test_a_replica_synced_by_pickled_snapshots_matches_its_trainer(algo):
     config = get_algo(algo).config()
-    build = recipe(algo, "Pendulum-v1", seed=3, eval_every=300, record_states=True)
+    build = recipe(algo, "Pendulum-v1", seed=3, eval_every=300, callbacks=(StateRecorder,))
     trainer, replica = build(config), build(config)
     for steps in (150, 400, 700):  # through the warm-up, episodes and evaluations
         trainer.run(steps=steps)
@@ -24,7 +25,7 @@ def test_a_replica_synced_by_pickled_snapshots_matches_its_trainer(algo):
     assert replica.agent.epsilon == trainer.agent.epsilon
     states = np.stack([trainer.obs, trainer.obs * 0.5])
     assert np.array_equal(replica.agent.act_batch(states), trainer.agent.act_batch(states))
-    assert len(replica.last_episode_states) == 200
+    assert len(replica.callback(StateRecorder).last_episode_states) == 200
 
 
 def test_a_snapshot_since_the_replicas_mark_is_small_when_nothing_changed():

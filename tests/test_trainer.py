@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from ddpg_core.agents import get_algo
+from ddpg_core.callbacks import StateRecorder
 from ddpg_core.config import ConfigError
 from ddpg_core.envs import BALANCE_ID, make_env
 from ddpg_core.evaluation import discounted_returns, solve_threshold
@@ -136,12 +137,15 @@ def test_evaluation_is_deterministic_on_fixed_seeds():
     assert first["q_pred"] == second["q_pred"] and np.isfinite(first["mc_return"])
 
 
-def test_record_states_keeps_the_last_episode():
+def test_a_state_recorder_keeps_the_last_episode():
     config = get_algo("ddpg").config(**SMOKE["ddpg"])
-    trainer = Trainer("ddpg", config, "Pendulum-v1", 0, eval_every=10_000, record_states=True)
+    trainer = Trainer("ddpg", config, "Pendulum-v1", 0, eval_every=10_000,
+                      callbacks=(StateRecorder,))  # fmt: skip
     trainer.run(steps=250)
-    assert len(trainer.last_episode_states) == 200 and len(trainer.episode_states) == 50
-    assert trainer.last_episode_states[0].shape == (2,)  # (theta, theta_dot)
+    states = trainer.callback(StateRecorder)
+    assert len(states.last_episode_states) == 200 and len(states.episode_states) == 50
+    assert states.last_episode_states[0].shape == (2,)  # (theta, theta_dot)
+    assert Trainer("ddpg", config, "Pendulum-v1", 0).callback(StateRecorder) is None
 
 
 def test_monte_carlo_return_bootstraps_at_the_time_limit_like_the_critic():

@@ -1,8 +1,9 @@
 """The agent's past: a bounded set of snapshots taken at its evaluations.
 
-At every evaluation the trainer (``Trainer(look_inside=True)``) hands ``Timeline.add``
-the online networks' weights (the targets are left out: the lessons' maps draw the
-online actor and critic) and the greedy episode from the first evaluation start. At most
+A Timeline is a Trainer's instrument (``ddpg_core.callbacks``: ``Trainer(...,
+callbacks=(Timeline,))``): at every evaluation it adds the online networks' weights (the
+targets are left out: the lessons' maps draw the online actor and critic) and the greedy
+episode from the first evaluation start. At most
 ``MAX_SNAPSHOTS`` are kept, and fewer where that many would take more than ``MAX_BYTES``
 (large networks): when one more would not fit, every other one goes, so the kept
 snapshots stay evenly spaced (every ``every``-th evaluation) as training goes on, plus the
@@ -13,10 +14,15 @@ page's replica).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 import torch
+
+from ddpg_core.callbacks import Callback
+
+if TYPE_CHECKING:
+    from ddpg_core.trainer import Trainer
 
 MAX_SNAPSHOTS = 50
 MAX_BYTES = 16_000_000  # per run, on each side: the paper's 400-300 networks fit 16 snapshots
@@ -57,12 +63,19 @@ def _copied(value: Any) -> Any:
 
 
 @dataclass
-class Timeline:
+class Timeline(Callback):
     """Snapshots evenly spaced over the run so far (at most ``limit``), and the newest."""
 
+    watches_evaluation: ClassVar[bool] = True
     limit: int = MAX_SNAPSHOTS
     every: int = 1  # kept: the evaluations whose index is a multiple of this
     snapshots: list[AgentSnapshot] = field(default_factory=list)
+
+    def on_evaluate(self, trainer: Trainer, row: dict[str, Any], episode: list | None) -> None:
+        """The agent as it is at this evaluation, with its first greedy episode."""
+        index = len(trainer.history.evals) - 1
+        weights = online_weights(trainer.agent)
+        self.add(AgentSnapshot(trainer.steps, index, weights, episode, row["return_mean"]))
 
     def add(self, snapshot: AgentSnapshot) -> None:
         if not self.snapshots:  # the networks' size is known now

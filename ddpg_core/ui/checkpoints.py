@@ -161,7 +161,7 @@ def _load_into(run: LiveRun, file: UploadedFile) -> Notice:
         _check_fits(payload, current, run.config)
         options = dict(
             eval_every=current.eval_every, eval_episodes=current.eval_episodes,
-            log_every=current.log_every, record_states=current.record_states,
+            log_every=current.log_every, callbacks=current.callback_kinds,
         )  # fmt: skip
         loaded = trainer_from_checkpoint(payload, **options)
         loaded.configure(run.config)  # the page's live knobs, as the worker's copy will have

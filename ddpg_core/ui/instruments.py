@@ -23,7 +23,7 @@ from ddpg_core import viz
 from ddpg_core.agents import DDPGAgent, DQNAgent
 from ddpg_core.envs.views import STATE_AXES
 from ddpg_core.instruments.replay import BufferView, buffer_view
-from ddpg_core.instruments.timeline import AgentSnapshot
+from ddpg_core.instruments.timeline import AgentSnapshot, Timeline
 from ddpg_core.trainer import Trainer
 from ddpg_core.ui.code import source_line
 from ddpg_core.ui.live import live_run
@@ -264,7 +264,7 @@ def agent_at(key: str, trainer: Trainer):
     follows "now" unless the learner moved it. (A numeric slider: its value is a step, which
     stays meaningful as the range grows, where a select slider's would be a position.)
     """
-    timeline, now = trainer.timeline, trainer.steps
+    timeline, now = trainer.callback(Timeline), trainer.steps
     if timeline is None or not timeline.snapshots or timeline.steps[0] >= now:
         st.caption("The timeline keeps the agent at every evaluation: it starts at the first.")
         return trainer.agent, None
@@ -290,7 +290,7 @@ def agent_at(key: str, trainer: Trainer):
 
 
 def _timeline_caption(trainer: Trainer) -> str:
-    timeline = trainer.timeline
+    timeline = trainer.callback(Timeline)
     spacing = "every evaluation" if timeline.every == 1 else f"one evaluation in {timeline.every}"
     return (
         f"The trainer keeps {_count(len(timeline.snapshots), 'snapshot')} of the networks (at "
@@ -318,12 +318,13 @@ def greedy_replay(key: str, env_id: str, snap: AgentSnapshot | None, trainer: Tr
     """The greedy episode of the picked snapshot as a GIF; at "now", the newest one's, once
     paused (while training, a new one every evaluation would cost more than it shows)."""
     if snap is None:
-        if not (trainer.timeline and trainer.timeline.snapshots):
+        timeline = trainer.callback(Timeline)
+        if not (timeline and timeline.snapshots):
             return
         if live_run(key).running:
             st.caption("Move the slider back to replay the greedy policy of an evaluation.")
             return
-        snap = trainer.timeline.snapshots[-1]
+        snap = timeline.snapshots[-1]
     gif, speed = session_memo(
         f"{key}.timeline.gif", (id(trainer), snap.step),
         lambda: viz.episode_gif(env_id, snap.episode, max_s=5.0),

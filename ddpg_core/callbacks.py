@@ -1,0 +1,59 @@
+"""Instruments that watch a Trainer: hooks called at named points of its loop.
+
+A page that wants to see inside a run registers the instruments it draws, as classes
+(``recipe(..., callbacks=(StateRecorder, Timeline))``), so that a recipe still pickles and
+each trainer, the worker's and the page's replica alike, builds its own; it reads them back
+with ``trainer.callback(Timeline)``. The Trainer knows only these hooks, not what the
+instruments keep::
+
+    on_step(trainer)                    after each env step is counted (``trainer.env`` is at
+                                        the new state)
+    on_episode_end(trainer)             after an episode is logged and the next has begun
+    on_evaluate(trainer, row, episode)  after an evaluation row is logged; ``episode`` holds
+                                        the physical states of its first greedy episode when
+                                        the instrument ``watches_evaluation`` (else None)
+
+The instruments: ``StateRecorder`` (below: the training episodes' states, for replays) and
+``instruments.timeline.Timeline`` (the agent at its evaluations).
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any, ClassVar
+
+import numpy as np
+
+from ddpg_core.envs import physical_state
+
+if TYPE_CHECKING:
+    from ddpg_core.trainer import Trainer
+
+
+class Callback:
+    """An instrument of a Trainer: every hook does nothing unless overridden."""
+
+    watches_evaluation: ClassVar[bool] = False  # on_evaluate wants the greedy episode's states
+
+    def on_step(self, trainer: Trainer) -> None:
+        """After each env step is counted."""
+
+    def on_episode_end(self, trainer: Trainer) -> None:
+        """After an episode is logged and the next has begun."""
+
+    def on_evaluate(self, trainer: Trainer, row: dict[str, Any], episode: list | None) -> None:
+        """After an evaluation row is logged."""
+
+
+class StateRecorder(Callback):
+    """The physical states of the training episode under way and of the last finished one
+    (the replays of lessons 2 and 6)."""
+
+    def __init__(self) -> None:
+        self.episode_states: list[np.ndarray] = []
+        self.last_episode_states: list[np.ndarray] = []
+
+    def on_step(self, trainer: Trainer) -> None:
+        self.episode_states.append(physical_state(trainer.env))
+
+    def on_episode_end(self, trainer: Trainer) -> None:
+        self.last_episode_states, self.episode_states = self.episode_states, []
