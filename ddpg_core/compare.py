@@ -430,6 +430,22 @@ def verdict(entry: dict[str, Any], seeds: int) -> str:
     return f"{said}: {a} ends {side} {b} more often than not, on {seeds} seeds."
 
 
+def seeds_to_separate(a: dict[str, Any] | None, b: dict[str, Any] | None,
+                      seeds: int) -> int | None:  # fmt: skip
+    """About how many seeds would keep the IQM intervals of ``a`` and ``b``, measured on
+    ``seeds``, from overlapping: an interval narrows as 1/√seeds (the runs' spread stays),
+    so ``seeds`` × (their half-widths together / the gap between the IQMs)², at least
+    ``seeds``. ``seeds`` itself when they are apart already; None without two intervals or
+    with equal IQMs (no number of seeds separates them)."""
+    if a is None or b is None or a["low"] is None or b["low"] is None:
+        return None
+    if a["low"] > b["high"] or b["low"] > a["high"]:
+        return seeds
+    gap = abs(a["value"] - b["value"])
+    halves = (a["high"] - a["low"] + b["high"] - b["low"]) / 2
+    return max(seeds, math.ceil(seeds * (halves / gap) ** 2)) if gap > 0 else None
+
+
 def identical_pairs(result: dict[str, Any]) -> list[tuple[str, str, str]]:
     """Pairs of variants whose greedy returns were the same numbers for every seed, and why
     they must be: (name, name, reason)."""

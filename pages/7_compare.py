@@ -9,7 +9,7 @@ from ddpg_core.config import ConfigError
 from ddpg_core.envs import BALANCE_ID, SWINGUP_ID
 from ddpg_core.limits import LimitError
 from ddpg_core.ui import equation_beside_code
-from ddpg_core.ui.compare import live_comparison
+from ddpg_core.ui.compare import MAX_SEEDS, live_comparison
 from ddpg_core.ui.entry import require_app_navigation
 from ddpg_core.ui.links import (
     keep,
@@ -70,8 +70,8 @@ chosen = st.multiselect(
 )  # fmt: skip
 left, right = st.columns(2)
 with left:
-    link_number("seeds", "compare.seeds", 1, 10, 5)
-    seeds = st.slider("Seeds per variant", 1, 10, 5, key="compare.seeds")
+    link_number("seeds", "compare.seeds", 1, MAX_SEEDS, 5)
+    seeds = st.slider("Seeds per variant", 1, MAX_SEEDS, 5, key="compare.seeds")
     link_text("custom", "compare.custom", variant)
     custom = st.text_input(
         f"A custom variant (optional): changes to the {preset_for(env_id)} preset as "

@@ -81,6 +81,11 @@ def test_a_short_comparison_trains_in_a_worker_and_matches_a_headless_one(page):
     assert "A run of **tau-1** ends above a run of **ddpg** with probability" in sentences
     assert "the IQM of its seeds' last greedy returns is" in sentences
     assert any("interquartile mean" in c.value for c in page.caption)
-    page.slider(key="compare.seeds").set_value(3).run()
+    # the seed planner: half as wide intervals take four times the seeds (2 -> 8)
+    assert page.select_slider(key="compare.narrower").value == 2
+    plan = page.button(key="compare.plan")
+    assert plan.label == "Use 8 seeds per variant"
+    plan.click().run()
+    assert page.slider(key="compare.seeds").value == 8
     assert "new comparison starts from step 0" in page.info[0].value
     assert _metric(page, "Env steps per agent") == "0 of 2,000"

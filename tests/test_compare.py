@@ -13,6 +13,7 @@ from ddpg_core.compare import (
     Comparison,
     ComparisonSpec,
     identical_pairs,
+    seeds_to_separate,
     sentence,
     summary_rows,
     variant,
@@ -134,6 +135,17 @@ def test_the_verdict_tells_two_variants_apart_only_when_the_interval_leaves_out_
     text = verdict(entry, 5)
     assert text.startswith("A run of **b** ends above a run of **a** with probability")
     assert says in text, text
+
+
+def test_the_seed_planner_scales_two_intervals_as_one_over_the_root_of_the_seeds():
+    a = {"value": -150.0, "low": -170.0, "high": -130.0}  # 40 wide on 5 seeds
+    b = {"value": -180.0, "low": -220.0, "high": -140.0}  # 80 wide: they overlap
+    assert seeds_to_separate(a, b, 5) == 20  # 5 x ((20 + 40) / 30)^2
+    apart = {"value": -500.0, "low": -520.0, "high": -480.0}
+    assert seeds_to_separate(a, apart, 5) == 5  # apart already
+    same = {"value": -150.0, "low": -200.0, "high": -100.0}
+    one_seed = {"value": -150.0, "low": None, "high": None}
+    assert seeds_to_separate(a, same, 5) is None and seeds_to_separate(a, one_seed, 5) is None
 
 
 def test_without_a_solve_line_the_sentences_and_table_speak_of_returns_only():

@@ -30,6 +30,7 @@ from ddpg_core.ui.live import (
 )
 from ddpg_core.ui.worker import LiveRun, Mirror
 
+MAX_SEEDS = 10  # seeds per variant on this page (the slider's end)
 IQM_NOTE = (
     "IQM, the interquartile mean: the mean of the middle half of the seeds' last greedy "
     "returns, which one odd seed moves less than the mean. In brackets, a 95 % bootstrap "
@@ -134,3 +135,44 @@ def _what_it_shows(result: dict) -> None:
     for a, b, why in compare.identical_pairs(result):
         st.caption(f"{a} and {b} gave identical greedy returns at every evaluation, seed for "
                    f"seed. {why}")  # fmt: skip
+    _seed_planner(result)
+
+
+def _seed_planner(result: dict) -> None:
+    """How many seeds would tell each variant from the first by their IQMs' intervals, or
+    narrow every interval as chosen (from the measured spread), and a button that sets them
+    (up to this page's ``MAX_SEEDS``)."""
+    seeds, variants = result["seeds"], result["variants"]
+    first = variants[0]
+    st.markdown("**How many seeds?** An interval narrows about as 1/√seeds: half as wide "
+                "takes four times the seeds.")  # fmt: skip
+    lines = [_apart_line(v, first, seeds) for v in variants[1:]]
+    st.markdown("\n".join(f"- {line}" for line in lines if line))
+    narrower = st.select_slider(
+        "Every interval narrower by", [1, 2, 3, 4], value=2, key="compare.narrower",
+        format_func=lambda k: {1: "as now", 2: "half", 3: "a third", 4: "a quarter"}[k],
+    )  # fmt: skip
+    wanted = seeds * narrower**2
+    if wanted <= MAX_SEEDS:
+        label, why = f"Use {wanted} seeds per variant", "Sets the seeds above; Train runs them."
+        if st.button(label, key="compare.plan", on_click=_set_seeds, args=(wanted,), help=why):
+            st.rerun()  # the whole page: the slider above is outside this fragment
+    else:
+        st.caption(f"{wanted} seeds per variant is more than this page's {MAX_SEEDS}: "
+                   f"`python -m ddpg_core compare --seeds {wanted}` runs them.")  # fmt: skip
+
+
+def _apart_line(v: dict, first: dict, seeds: int) -> str | None:
+    """'**b** and **a**: their IQM intervals are apart on 5 seeds.', or how many seeds each
+    would keep them apart; None without intervals or with equal IQMs."""
+    n = compare.seeds_to_separate(v["final_return_iqm"], first["final_return_iqm"], seeds)
+    pair = f"**{v['name']}** and **{first['name']}**"
+    if n is None:
+        return None
+    if n == seeds:
+        return f"{pair}: their IQM intervals are apart on {seeds} seeds."
+    return f"{pair}: about {n:,} seeds each would keep their IQM intervals apart."
+
+
+def _set_seeds(seeds: int) -> None:
+    st.session_state["compare.seeds"] = seeds
