@@ -2,8 +2,9 @@
 
 One run is an anecdote: the same settings can solve with one seed and fail with another
 (Henderson et al., 2018, "Deep Reinforcement Learning that Matters"). A comparison trains
-every variant with seeds 0 .. K-1 and reports, per variant, how many seeds solved the task,
-the median step at which they did, and every evaluation::
+every variant with seeds 0 .. K-1 (``@N`` after a variant: N .. N+K-1) and reports, per
+variant, how many seeds solved the task, the median step at which they did, the IQM of the
+last returns with its interval, and every evaluation::
 
     comparison = Comparison(ComparisonSpec("Pendulum-v1", ("ddpg", "tau=1"), seeds=5))
     while not comparison.finished:          # spec.steps: 6,000 by default
@@ -76,13 +77,30 @@ class Variant:
     name: str
     config: DDPGConfig
     about: str = ""
+    first_seed: int = 0  # its seeds are first_seed .. first_seed + seeds - 1
+
+    def seed(self, k: int) -> int:
+        """The seed of this variant's k-th run."""
+        return self.first_seed + k
+
+
+MAX_FIRST_SEED = 10_000
 
 
 def variant(text: str, env_id: str = "Pendulum-v1") -> Variant:
     """A named variant (``NAMED``), or ``KEY=VALUE,...`` changes (as ``train --set`` takes
-    them) to ``env_id``'s preset (``preset_for``). Raises ConfigError with what is wrong."""
-    algo, base = get_algo("ddpg"), preset_for(env_id)
+    them) to ``env_id``'s preset (``preset_for``); ``@N`` after either trains it on seeds
+    from N on instead of 0 (``ddpg@5``: the same variant on other seeds, "A vs A"). Raises
+    ConfigError with what is wrong."""
     text = text.strip()
+    body, at, first = text.partition("@")
+    if at:
+        if not first.strip().isdigit() or not 0 <= int(first) <= MAX_FIRST_SEED:
+            raise ConfigError(f"after @ comes the first seed, 0 to {MAX_FIRST_SEED:,}: {text!r}")
+        found = variant(body, env_id)
+        return Variant(text, found.config, f"{found.about}, on seeds from {int(first)}",
+                       int(first))  # fmt: skip
+    algo, base = get_algo("ddpg"), preset_for(env_id)
     if text in NAMED:
         changes = NAMED[text][1]
         config = algo.config(changes) if isinstance(changes, str) else algo.config(base, **changes)
@@ -204,7 +222,8 @@ class Comparison:
         for seed in range(self.spec.seeds):
             evals = self.evals[v, seed]
             solved = first_solved(evals, self.spec.env_id)
-            runs.append({"seed": seed, "evals": evals, "diverged_at": self.diverged_at[v, seed],
+            runs.append({"seed": self.variants[v].seed(seed), "evals": evals,
+                         "diverged_at": self.diverged_at[v, seed],
                          "solved_step": solved["step"] if solved else None})  # fmt: skip
         steps = [r["solved_step"] for r in runs if r["solved_step"] is not None]
         finals = [r["evals"][-1]["return_mean"] for r in runs if r["evals"]]
@@ -255,9 +274,10 @@ def apply(replica: Comparison, snap: dict[str, Any]) -> None:
 class _Batch:
     """Agents that share a batch key, in one BatchedDDPG."""
 
-    def __init__(self, members: list[Key], configs: list[DDPGConfig], spec: ComparisonSpec):
+    def __init__(self, members: list[Key], configs: list[DDPGConfig], seeds: list[int],
+                 spec: ComparisonSpec) -> None:  # fmt: skip
         self.members = members
-        self.engine = BatchedDDPG(configs, [seed for _, seed in members], spec.env_id,
+        self.engine = BatchedDDPG(configs, seeds, spec.env_id,
                                   eval_every=spec.eval_every, eval_episodes=spec.eval_episodes,
                                   max_steps=spec.steps)  # fmt: skip
 
@@ -284,11 +304,12 @@ class _Batch:
 class _Singles:
     """Agents the engine cannot stack (batch normalisation): one Trainer each."""
 
-    def __init__(self, members: list[Key], configs: list[DDPGConfig], spec: ComparisonSpec):
+    def __init__(self, members: list[Key], configs: list[DDPGConfig], seeds: list[int],
+                 spec: ComparisonSpec) -> None:  # fmt: skip
         self.members = members
         self.trainers = [Trainer("ddpg", c, spec.env_id, seed, eval_every=spec.eval_every,
                                  eval_episodes=spec.eval_episodes)
-                         for c, (_, seed) in zip(configs, members, strict=True)]  # fmt: skip
+                         for c, seed in zip(configs, seeds, strict=True)]  # fmt: skip
         self._through = 0  # the target step diverged trainers count as having reached
 
     @property
@@ -328,8 +349,9 @@ def member_groups(spec: ComparisonSpec, variants: list[Variant]) -> list[list[Ke
 def _group(spec: ComparisonSpec, variants: list[Variant], members: list[Key]):
     """One batch (or single Trainers, for batch normalisation) for ``members``."""
     configs = [variants[v].config for v, _ in members]
+    seeds = [variants[v].seed(k) for v, k in members]
     kind = _Batch if stacks(configs[0]) else _Singles
-    return kind(members, configs, spec)
+    return kind(members, configs, seeds, spec)
 
 
 def train_batch(spec: ComparisonSpec, members: list[Key]) -> list[tuple[Key, list, int | None]]:

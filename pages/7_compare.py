@@ -9,7 +9,7 @@ from ddpg_core.config import ConfigError
 from ddpg_core.envs import BALANCE_ID, SWINGUP_ID
 from ddpg_core.limits import LimitError
 from ddpg_core.ui import equation_beside_code
-from ddpg_core.ui.compare import MAX_SEEDS, live_comparison
+from ddpg_core.ui.compare import MAX_SEEDS, a_vs_a_button, live_comparison
 from ddpg_core.ui.entry import require_app_navigation
 from ddpg_core.ui.links import (
     keep,
@@ -52,7 +52,10 @@ st.markdown(
     "same weights as variant B's seed 0 (when their networks have the same sizes). Each run "
     "is evaluated as in lesson 6: every 500 steps, 10 greedy episodes (no noise) from fixed "
     "starts; a run counts as **solved** at its first evaluation whose mean return reaches "
-    "the solve line."
+    "the solve line. A variant followed by `@N` (`ddpg@5`) trains on seeds from N on "
+    "instead: the **A vs A** button puts the first variant beside itself on the next seeds, "
+    "Henderson et al.'s test. Before you press Train, predict: will two identical settings "
+    "look different? Then read what the statistics after the run say."
 )
 
 # ------------------------------------------------------------------------ choose
@@ -102,6 +105,7 @@ if custom.strip():
         texts.append(custom.strip())
     except ConfigError as err:
         st.error(f"The custom variant was not added: {plain(str(err))}.")
+a_vs_a_button(chosen[0] if chosen else None, texts[0] if chosen else None, seeds)
 if not 2 <= len(texts) <= 5:
     st.warning("Pick 2 to 5 variants (the custom one counts) to compare them.")
     st.stop()

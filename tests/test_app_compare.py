@@ -47,6 +47,30 @@ def test_a_custom_variant_is_checked_and_added(page):
     assert not page.error and _metric(page, "Agents training together") == "20"
 
 
+def test_a_vs_a_puts_the_first_variant_beside_itself_on_the_next_seeds(page):
+    page.multiselect(key="compare.variants").set_value(["hard-copy", "ddpg"]).run()
+    page.select_slider(key="compare.copy_every").set_value(500).run()
+    page.button(key="compare.a_vs_a").click().run()
+    assert not page.exception and not page.error
+    assert page.multiselect(key="compare.variants").value == ["hard-copy"]
+    assert page.text_input(key="compare.custom").value == "target_copy_every=500@5"
+    run = page.session_state["live_comparison.compare"]
+    assert run.config.variants == ("target_copy_every=500", "target_copy_every=500@5")
+    assert _metric(page, "Agents training together") == "10"
+
+
+def test_the_seed_planner_says_an_a_vs_a_gap_is_the_seeds_alone():
+    from ddpg_core.ui.compare import _apart_line
+
+    iqm = {"value": -150.0, "low": -170.0, "high": -130.0}
+    first = {"name": "ddpg", "config": {"tau": 0.03}, "final_return_iqm": iqm}
+    twin = {"name": "ddpg@5", "config": {"tau": 0.03},
+            "final_return_iqm": {"value": -160.0, "low": -180.0, "high": -140.0}}  # fmt: skip
+    assert "the seeds' alone" in _apart_line(twin, first, 5)
+    other = twin | {"name": "tau-1", "config": {"tau": 1.0}}
+    assert "if the gap between their IQMs is real, about 80 seeds" in _apart_line(other, first, 5)
+
+
 def test_the_hard_copy_interval_shows_only_with_the_hard_copy_variant(page):
     assert not [s for s in page.select_slider if s.key == "compare.copy_every"]
     page.multiselect(key="compare.variants").set_value(["ddpg", "hard-copy"]).run()

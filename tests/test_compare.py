@@ -37,6 +37,23 @@ def test_every_named_variant_is_a_valid_config_and_custom_ones_are_checked():
         variant("no_such_knob=1")
 
 
+def test_a_variant_at_a_first_seed_trains_on_the_seeds_from_there():
+    twin = variant("ddpg@5")
+    assert (twin.name, twin.first_seed, twin.seed(2)) == ("ddpg@5", 5, 7)
+    assert twin.config == variant("ddpg").config and twin.about.endswith("on seeds from 5")
+    assert variant("tau=0.01@3").config.tau == 0.01
+    for bad in ("ddpg@", "ddpg@-1", "ddpg@10001", "ddpg@x", "bogus@3", "ddpg@1@2"):
+        with pytest.raises(ConfigError):
+            variant(bad)
+    spec = ComparisonSpec("Pendulum-v1", ("ddpg", "ddpg@2"), seeds=2, steps=300,
+                          eval_every=300, eval_episodes=1)  # fmt: skip
+    comparison = Comparison(spec)
+    comparison.advance(300)
+    a, b = comparison.result()["variants"]
+    assert [r["seed"] for r in a["runs"]] == [0, 1] and [r["seed"] for r in b["runs"]] == [2, 3]
+    assert a["final_returns"] != b["final_returns"]  # the same settings, other seeds
+
+
 def test_on_the_cart_poles_the_variants_change_the_cart_preset():
     fast, cart = get_algo("ddpg").config("fast"), get_algo("ddpg").config("cart")
     assert variant("ddpg").config == fast and variant("ddpg").about == "DDPG, the fast preset"

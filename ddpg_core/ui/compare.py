@@ -167,11 +167,32 @@ def _apart_line(v: dict, first: dict, seeds: int) -> str | None:
     would keep them apart; None without intervals or with equal IQMs."""
     n = compare.seeds_to_separate(v["final_return_iqm"], first["final_return_iqm"], seeds)
     pair = f"**{v['name']}** and **{first['name']}**"
+    if v["config"] == first["config"]:  # A vs A
+        return (f"{pair} have the same settings: the gap between them is the seeds' alone, "
+                "and more seeds shrink it rather than tell them apart.")  # fmt: skip
     if n is None:
         return None
     if n == seeds:
         return f"{pair}: their IQM intervals are apart on {seeds} seeds."
-    return f"{pair}: about {n:,} seeds each would keep their IQM intervals apart."
+    return (f"{pair}: if the gap between their IQMs is real, about {n:,} seeds each would keep "
+            "their intervals apart.")  # fmt: skip
+
+
+def a_vs_a_button(name: str | None, text: str | None, seeds: int) -> None:
+    """Henderson et al.'s test: the first variant (``name`` in the list, ``text`` as it
+    trains) beside itself on the next seeds (``text@seeds``, the custom variant)."""
+    twin = f"{text}@{seeds}"
+    st.button(
+        "A vs A: the first variant against itself on other seeds", key="compare.a_vs_a",
+        disabled=name is None, on_click=_a_vs_a, args=(name, twin), icon=":material/compare:",
+        help=f"The variants become {text} and {twin}: the same settings, seeds "
+        f"0–{seeds - 1} against {seeds}–{2 * seeds - 1}." if name else "Pick a variant first.",
+    )  # fmt: skip
+
+
+def _a_vs_a(name: str, twin: str) -> None:
+    st.session_state["compare.variants"] = [name]
+    st.session_state["compare.custom"] = twin
 
 
 def _set_seeds(seeds: int) -> None:

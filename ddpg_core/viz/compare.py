@@ -63,19 +63,20 @@ def solve_steps_chart(variants: list[dict], steps_run: int) -> go.Figure:
     the steps run so far."""
     traces = []
     for i, (variant, color) in enumerate(zip(variants, PALETTE, strict=False)):
-        solved = [r for r in variant["runs"] if r["solved_step"] is not None]
-        unsolved = [r for r in variant["runs"] if r["solved_step"] is None]
-        jitter = np.linspace(-0.15, 0.15, max(len(variant["runs"]), 2))
+        runs = variant["runs"]  # each run's marker sits by its place in the variant
+        places = i + np.linspace(-0.15, 0.15, max(len(runs), 2))[: len(runs)]
+        solved = [(x, r) for x, r in zip(places, runs, strict=True) if r["solved_step"] is not None]
+        unsolved = [(x, r) for x, r in zip(places, runs, strict=True) if r["solved_step"] is None]
         traces.append(scatter(
-            [i + jitter[r["seed"]] for r in solved], [r["solved_step"] for r in solved],
+            [x for x, _ in solved], [r["solved_step"] for _, r in solved],
             f"{variant['name']}: solved", "markers", marker=dict(color=color, size=11),
-            text=[f"seed {r['seed']}" for r in solved], showlegend=False,
+            text=[f"seed {r['seed']}" for _, r in solved], showlegend=False,
         ))  # fmt: skip
         traces.append(scatter(
-            [i + jitter[r["seed"]] for r in unsolved], [steps_run] * len(unsolved),
+            [x for x, _ in unsolved], [steps_run] * len(unsolved),
             f"{variant['name']}: not solved", "markers",
             marker=dict(color=color, size=11, symbol="x-open", line=dict(width=2)),
-            text=[f"seed {r['seed']}: not solved by step {steps_run:,}" for r in unsolved],
+            text=[f"seed {r['seed']}: not solved by step {steps_run:,}" for _, r in unsolved],
             showlegend=False,
         ))  # fmt: skip
     names = [v["name"] for v in variants]
