@@ -88,6 +88,25 @@ def test_an_arm_trains_to_the_same_numbers_beside_any_other_arm(monkeypatch):
     assert runs[0]["base"] == runs[1]["base"]
 
 
+def _runs(*solved_steps):
+    from ddpg_core.experiments.arms import SeedRun
+
+    return [SeedRun(k, 6_000, step, -150.0, -150.0, False) for k, step in enumerate(solved_steps)]
+
+
+def test_an_outcome_is_read_from_the_seeds_every_way_it_can_go():
+    """Every seed about as fast (0); some seeds only, or every seed much more slowly (1); no
+    seed (2), whatever the default did. The lessons of 4 and 6 read their outcomes so."""
+    from ddpg_core.experiments.arms import outcome
+
+    base = _runs(1_500, 2_000, 2_000)
+    assert outcome(base, _runs(2_000, 3_000, 4_000), 6_000) == 0  # median 3,000 <= 2 x 2,000
+    assert outcome(base, _runs(5_000, 5_500, 4_500), 6_000) == 1  # every seed, much slower
+    assert outcome(base, _runs(2_000, None, 1_500), 6_000) == 1  # some seeds only
+    assert outcome(base, _runs(None, None, None), 6_000) == 2
+    assert outcome(_runs(None, None, None), _runs(None, None, None), 6_000) == 2
+
+
 def _evals(*returns: float) -> list[dict]:
     return [{"step": 100 * (i + 1), "return_mean": r, "wall_s": 0.0} for i, r in enumerate(returns)]
 

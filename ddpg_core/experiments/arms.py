@@ -379,6 +379,21 @@ def _seed_run(seed: int, steps: int, evals: list[dict], solved: dict | None,
                    diverged, last)  # fmt: skip
 
 
+def outcome(base: Sequence[SeedRun], changed: Sequence[SeedRun], steps: int) -> int:
+    """What a change did, as the experiments' three outcomes: 0, every seed of ``changed``
+    solved with a median solve step within twice ``base``'s; 1, some seeds only, or much
+    more slowly; 2, no seed within ``steps``. A seed that did not solve counts as ``steps``
+    in a median."""
+    k = solved_count(changed)
+    if k == 0:
+        return 2
+
+    def median(runs: Sequence[SeedRun]) -> float:
+        return statistics.median(r.solved_step or steps for r in runs)
+
+    return 1 if k < len(changed) or median(changed) > 2 * median(base) else 0
+
+
 def solved_count(runs: Sequence[SeedRun], by_step: int | None = None) -> int:
     """How many seeds solved (by ``by_step``, if given)."""
     return sum(r.solved_step is not None and (by_step is None or r.solved_step <= by_step)

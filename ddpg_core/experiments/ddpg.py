@@ -9,11 +9,10 @@ about as fast as the default, some or much slower, or none.
 
 from __future__ import annotations
 
-import statistics
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 
 from ddpg_core.experiments import Experiment, Progress, Result
-from ddpg_core.experiments.arms import Arm, SeedRun, compare, solved_count
+from ddpg_core.experiments.arms import Arm, compare, outcome
 
 SEEDS = tuple(range(10))  # one batch per arm: ten seeds cost little more than three
 STEPS = 6_000
@@ -32,23 +31,12 @@ def settings() -> str:
     )
 
 
-def outcome(base: Sequence[SeedRun], changed: Sequence[SeedRun]) -> int:
-    """0: all solved, median within 2x the default's; 1: some, or slower; 2: none."""
-    k = solved_count(changed)
-    if k == 0:
-        return 2
-    slow = statistics.median(r.solved_step or STEPS for r in changed) > 2 * statistics.median(
-        r.solved_step or STEPS for r in base
-    )
-    return 1 if k < len(changed) or slow else 0
-
-
 def against_default(change: Arm, why: str) -> Callable[[Progress], Result]:
     """A run(progress) that trains the default and ``change`` and explains the outcome."""
 
     def run(progress: Progress) -> Result:
         cmp = compare(DEFAULT, change, SEEDS, STEPS, progress)
-        found = outcome(cmp.base, cmp.changed)
+        found = outcome(cmp.base, cmp.changed, STEPS)
         return Result(found, cmp.measured, why, cmp.rows)
 
     return run

@@ -9,7 +9,7 @@ fixed starts; a run stops at its first solved evaluation (mean greedy return >= 
 from __future__ import annotations
 
 from ddpg_core.experiments import Experiment, Progress, Result
-from ddpg_core.experiments.arms import Arm, compare, solved_count
+from ddpg_core.experiments.arms import Arm, compare, outcome
 
 SEEDS = (0, 1, 2)
 STEPS = 7_000
@@ -19,9 +19,7 @@ DEFAULT = Arm("DQN (replay and target network)", "dqn")
 def _compare(change: Arm, progress: Progress) -> tuple[int, str, tuple[dict, ...]]:
     """Train the default and ``change``; the outcome index, the measured text, table rows."""
     cmp = compare(DEFAULT, change, SEEDS, STEPS, progress)
-    k, k_base, n = solved_count(cmp.changed), solved_count(cmp.base), len(SEEDS)
-    outcome = 0 if k == n else (2 if k == 0 and k_base == n else 1)
-    return outcome, cmp.measured, cmp.rows
+    return outcome(cmp.base, cmp.changed, STEPS), cmp.measured, cmp.rows
 
 
 NO_TARGET = Arm("no target network (y from θ itself)", "dqn", dict(target_network=False))
@@ -72,8 +70,8 @@ EXPERIMENTS: tuple[Experiment, ...] = (
         lesson="dqn",
         question="What happens to DQN without a target network (y computed with θ itself)?",
         outcomes=(
-            "It still solves Pendulum on every seed",
-            "It solves on some seeds, or more slowly",
+            "It still solves Pendulum on every seed, about as fast",
+            "It solves on some seeds only, or much more slowly",
             f"It solves on no seed within {STEPS:,} steps",
         ),
         settings=_settings("the same DQN without its target network"),
@@ -87,8 +85,8 @@ EXPERIMENTS: tuple[Experiment, ...] = (
         question="What happens to DQN without its replay buffer (learning from each step as "
         "it comes)?",
         outcomes=(
-            "It still solves Pendulum on every seed",
-            "It solves on some seeds, or more slowly",
+            "It still solves Pendulum on every seed, about as fast",
+            "It solves on some seeds only, or much more slowly",
             f"It solves on no seed within {STEPS:,} steps",
         ),
         settings=_settings("the same DQN without replay (a batch of one, learning from step 1)"),
