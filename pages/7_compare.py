@@ -131,9 +131,9 @@ agents = len(texts) * seeds
 st.markdown(
     f"**Train** starts all {agents} agents at once: {len(texts)} variants × {seeds} seeds, "
     f"{steps:,} env steps each. Agents that share network sizes and learning rates train "
-    "together in batches of up to 20, one batched computation per batch; in our "
-    "measurements (Pendulum, 5 to 20 agents) a batch took 30–40 % of the time of training "
-    "its agents one after another (the engine is below)."
+    "together in batches of up to 20, one batched computation per batch (the engine is "
+    'below; BENCHMARKS.md, "The batched engine", measures what a batch saves against '
+    "training its agents one after another: `bench/compare_speed.py`)."
 )
 live_comparison(spec, band, per_seed)
 
