@@ -27,6 +27,7 @@ from scipy import stats
 
 CONFIDENCE = 0.95
 RESAMPLES = 2_000  # bootstrap resamples: the interval's ends move by about 0.01 of its width
+BATCH = 200  # resamples computed at once: P(X > Y) on 100 runs each holds 200 x 100 x 100
 
 
 @dataclass(frozen=True)
@@ -74,7 +75,7 @@ def _estimate(statistic: Callable, *samples: Sequence[float]) -> Estimate:
     if min(len(a) for a in arrays) < 2:
         return Estimate(value)
     found = stats.bootstrap(
-        arrays, statistic, n_resamples=RESAMPLES, confidence_level=CONFIDENCE,
+        arrays, statistic, n_resamples=RESAMPLES, batch=BATCH, confidence_level=CONFIDENCE,
         method="percentile", vectorized=True, rng=np.random.default_rng(0),
     )  # fmt: skip
     low, high = found.confidence_interval

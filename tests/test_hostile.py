@@ -212,6 +212,16 @@ def test_an_evaluation_whose_one_time_step_is_too_long_is_refused_by_name():
         limits.check_comparison(configs, "Pendulum-v1", 1_000)
 
 
+@pytest.mark.parametrize("first", ["9" * 150, "-1", "10001", "", "1@2", "0x10"])
+def test_a_compare_link_to_seeds_out_of_range_is_refused_in_words(first):
+    """A vs A's ``@N`` from a link: N is parsed and bounded before any seed is made."""
+    at = _compare_page({"custom": f"ddpg@{first}"})
+    assert not at.exception and not at.error
+    [warned] = [w.value for w in at.warning if "could not be used" in w.value]
+    assert "`custom=ddpg@" in warned and "comes the first seed" in warned, warned
+    assert at.text_input(key="compare.custom").value == ""  # the link's value was not used
+
+
 def test_the_compare_pages_own_largest_settings_fit_a_learners_limits():
     at = _compare_page({"variants": "paper,ddpg,online-targets,no-replay,ou", "seeds": "10",
                         "steps": "20000"})  # fmt: skip

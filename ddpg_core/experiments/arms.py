@@ -117,9 +117,9 @@ class ArmRun:
 
 
 class ArmBatch:
-    """DDPG (arm, seed) runs whose configs share a batch key, as one job of the batched
-    engine (``ddpg_core.batched``, one ``BatchedDDPG``): the same SeedRuns as ``ArmRun``'s,
-    one per member. With ``stop_when_solved`` a run ends at its first solved evaluation,
+    """One DDPG or DPG arm's seeds (``_keys``) as one job of the batched engine
+    (``ddpg_core.batched``, one ``BatchedDDPG``): the same SeedRuns as ``ArmRun``'s, one
+    per member. With ``stop_when_solved`` a run ends at its first solved evaluation,
     while the engine trains on until every agent has solved or diverged: a run is what its
     agent did up to its end, so what the agent does after changes nothing."""
 
