@@ -10,9 +10,9 @@ even the lesson's default, which later experiments of the lesson reuse). It prin
 seconds from the call to the result.
 
 ``--seeds N ...`` times lesson 9's experiment design (``experiments/ddpg.py``: the fast
-preset beside one change, up to 6,000 steps, each run stopping once solved) on seeds
-0..N-1 for each N, for two of its changes (τ = 1, and hard copies every C = 500 updates),
-through ``arms.compare`` as the experiments call it: what 10 seeds would cost against 3.
+preset beside one change, 6,000 steps each, no stop at the first solve) on seeds 0..N-1
+for each N, for two of its changes (τ = 1, and hard copies every C = 500 updates),
+through ``arms.sweep`` as the experiments call it: what 10 seeds would cost against 3.
 """
 
 from __future__ import annotations
@@ -36,12 +36,12 @@ def _one_experiment(key: str) -> str:
 
 def _one_design(label: str, seeds: int) -> str:
     from ddpg_core.experiments import ddpg
-    from ddpg_core.experiments.arms import Arm, compare
+    from ddpg_core.experiments.arms import Arm, sweep
 
     changes = dict([TAU_ONE, HARD_COPY])[label]
     change = Arm(label, "ddpg", changes)
-    cmp = compare(ddpg.DEFAULT, change, range(seeds), ddpg.STEPS, lambda fraction, text: None)
-    return cmp.measured.replace("\n", " ")
+    found = sweep(ddpg.DEFAULT, (change,), range(seeds), ddpg.STEPS, lambda fraction, text: None)
+    return found.measured.replace("\n", " ")
 
 
 def _child(args: list[str]) -> None:

@@ -163,7 +163,7 @@ class Pinger:
     def _loop(self) -> None:
         while not self._stop.wait(self.every_s):
             began = time.perf_counter()
-            self.run.call("sync", self.since, True)
+            self.run.sync(self.since, True)
             self.waits.append(time.perf_counter() - began)
 
     def stop(self) -> list[float]:
@@ -192,7 +192,7 @@ def _largest_custom() -> str:
 
 def _jobs() -> dict[str, tuple]:
     """name -> (build, config, snapshot_fn, since) of each job at the page's largest
-    settings, synced as its page syncs it (since: a fresh replica's mark)."""
+    settings, synced as its page syncs it (since: a fresh view's mark)."""
     ddpg = get_algo("ddpg").config("paper", batch_size=256)
     live = recipe("ddpg", "Pendulum-v1", callbacks=(StateRecorder, Timeline))
     named = ComparisonSpec("Pendulum-v1", LARGEST_COMPARE, 10, 20_000)
@@ -221,10 +221,10 @@ def jobs(args: argparse.Namespace) -> None:
             quiet, q_config = recipe("qlearning", "Pendulum-v1"), get_algo("qlearning").config()
             watcher = workers.open(snapshot.job(quiet), q_config, snapshot.job_snapshot)
             job = workers.open(build, config, snap)
-            job.call("start")
+            job.start()
             pinger = Pinger(watcher, snapshot.mark(quiet(q_config)))
             deadline = time.monotonic() + args.seconds
-            while time.monotonic() < deadline and job.call("sync", since, True)["running"]:
+            while time.monotonic() < deadline and job.sync(since, True).running:
                 time.sleep(0.5)
             waits = pinger.stop()
         finally:

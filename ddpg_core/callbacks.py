@@ -2,7 +2,7 @@
 
 A page that wants to see inside a run registers the instruments it draws, as classes
 (``recipe(..., callbacks=(StateRecorder, Timeline))``), so that a recipe still pickles and
-each trainer, the worker's and the page's replica alike, builds its own; it reads them back
+each trainer, the worker's and the page's view alike, builds its own; it reads them back
 with ``trainer.callback(Timeline)``. The Trainer knows only these hooks, not what the
 instruments keep::
 

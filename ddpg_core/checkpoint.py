@@ -110,14 +110,17 @@ def load_checkpoint(source: str | os.PathLike | bytes) -> dict[str, Any]:
 
 def checkpoint_recipe(payload: dict[str, Any], **trainer_kwargs: Any) -> Callable[..., Trainer]:
     """``build(config)`` for ``trainer_from_checkpoint(payload, ...)`` with the live knobs
-    of ``config`` (the page's; its structural settings must be the checkpoint's). It
-    pickles, for a worker process."""
+    of ``config`` (the page's; its structural settings must be the checkpoint's), evaluated
+    once as it loads, as the page's copy is when the file is uploaded: both Histories start
+    with that evaluation, so the page's view lines up with the worker's rows. It pickles,
+    for a worker process."""
     return partial(_from_checkpoint, payload, trainer_kwargs)
 
 
 def _from_checkpoint(payload: dict[str, Any], trainer_kwargs: dict[str, Any], config) -> Trainer:
     trainer = trainer_from_checkpoint(payload, **trainer_kwargs)
     trainer.configure(config)
+    trainer.evaluate()
     return trainer
 
 

@@ -12,8 +12,8 @@ last returns with its interval, and every evaluation::
     result = comparison.result()            # the JSON that the CLI writes
 
 In the app, the comparison is a job of a worker process (``ddpg_core.serve.pool``): the worker
-calls ``run(budget_s)`` chunk after chunk, and the page keeps a replica (a Comparison that
-never trains) brought up to date by ``snapshot`` and ``apply``.
+calls ``run(budget_s)`` chunk after chunk, and the page keeps a ``ComparisonView`` (a Comparison's
+data without its engines) brought up to date by ``snapshot`` and ``apply``.
 
 The agents train in the batched engine (``ddpg_core.batched``): agents that share network
 sizes, learning rates and the other shared knobs (``batched.SHARED``) form batches of at
@@ -138,26 +138,67 @@ def learner_limits(spec: ComparisonSpec) -> None:
     )
 
 
-class Comparison:
-    """Every variant x seed of ``spec``, trained together; the engines are built when
-    training starts, so a page's replica of a comparison costs nothing."""
+class ComparisonView:
+    """What a comparison is to a page: its spec, every agent's evaluations, how far all have
+    trained, and the results computed from them. The worker's ``Comparison`` is this and
+    the engines that train; a page's view (``ddpg_core.serve.live_run``) is this alone."""
 
     def __init__(self, spec: ComparisonSpec) -> None:
         if not spec.variants:
             raise ConfigError("compare needs at least one variant")
         if not 1 <= spec.seeds <= 100:
             raise ConfigError(f"seeds must be 1 to 100; got {spec.seeds}")
-        self.spec, self.config = spec, spec
+        self.spec = spec
         self.variants = [variant(text, spec.env_id) for text in spec.variants]
         self.steps, self.wall_s = 0, 0.0
         self.evals: dict[Key, list[dict]] = {k: [] for k in self.keys()}
         self.diverged_at: dict[Key, int | None] = dict.fromkeys(self.keys())
-        self._groups: list = []  # the batches built so far (one a unit of work: see run)
-        self._to_build: list[list[Key]] | None = None  # the members of those still to build
         self.finished = False  # every agent trained and evaluated at spec.steps
+        self._result: tuple[tuple, dict[str, Any]] | None = None  # the variants, and their inputs
 
     def keys(self) -> list[Key]:
         return [(v, seed) for v in range(len(self.variants)) for seed in range(self.spec.seeds)]
+
+    def result(self) -> dict[str, Any]:
+        """The comparison as JSON-ready data (the schema ``compare --out`` writes): each
+        variant, and each later variant against the first (``against_first``). The
+        variants are worked out again only when an evaluation or a divergence came in (a
+        page redraws every second, and their intervals are bootstraps)."""
+        token = (tuple(map(len, self.evals.values())), tuple(self.diverged_at.values()))
+        if self._result is None or self._result[0] != token:
+            variants = [self.variant_result(v) for v in range(len(self.variants))]
+            self._result = token, {"variants": variants, "against_first": against_first(variants)}
+        return {"env": self.spec.env_id, "steps": self.steps, "seeds": self.spec.seeds,
+                "wall_s": self.wall_s, **self._result[1]}  # fmt: skip
+
+    def variant_result(self, v: int) -> dict[str, Any]:
+        """One variant: its config, every seed's evaluations and solve step, the summary."""
+        runs = []
+        for seed in range(self.spec.seeds):
+            evals = self.evals[v, seed]
+            solved = first_solved(evals, self.spec.env_id)
+            runs.append({"seed": self.variants[v].seed(seed), "evals": evals,
+                         "diverged_at": self.diverged_at[v, seed],
+                         "solved_step": solved["step"] if solved else None})  # fmt: skip
+        steps = [r["solved_step"] for r in runs if r["solved_step"] is not None]
+        finals = [r["evals"][-1]["return_mean"] for r in runs if r["evals"]]
+        var = self.variants[v]
+        return {"name": var.name, "about": var.about, "config": to_dict(var.config),
+                "runs": runs, "solved": len(steps),
+                "median_solved_step": statistics.median(steps) if steps else None,
+                "final_returns": finals,
+                "final_return_iqm": iqm_estimate(finals).to_dict() if finals else None,
+                "curve_iqm": curve_iqm(runs)}  # fmt: skip
+
+
+class Comparison(ComparisonView):
+    """Every variant x seed of ``spec``, trained together (a worker's job); the engines are
+    built when training starts."""
+
+    def __init__(self, spec: ComparisonSpec) -> None:
+        super().__init__(spec)
+        self._groups: list = []  # the batches built so far (one a unit of work: see run)
+        self._to_build: list[list[Key]] | None = None  # the members of those still to build
 
     def advance(self, steps: int) -> None:
         """Train every agent ``steps`` env steps further (at most to ``spec.steps``)."""
@@ -208,31 +249,17 @@ class Comparison:
                 return False
         return True
 
-    def result(self) -> dict[str, Any]:
-        """The comparison as JSON-ready data (the schema ``compare --out`` writes): each
-        variant, and each later variant against the first (``against_first``)."""
-        variants = [self.variant_result(v) for v in range(len(self.variants))]
-        return {"env": self.spec.env_id, "steps": self.steps, "seeds": self.spec.seeds,
-                "wall_s": self.wall_s, "variants": variants,
-                "against_first": against_first(variants)}  # fmt: skip
 
-    def variant_result(self, v: int) -> dict[str, Any]:
-        """One variant: its config, every seed's evaluations and solve step, the summary."""
-        runs = []
-        for seed in range(self.spec.seeds):
-            evals = self.evals[v, seed]
-            solved = first_solved(evals, self.spec.env_id)
-            runs.append({"seed": self.variants[v].seed(seed), "evals": evals,
-                         "diverged_at": self.diverged_at[v, seed],
-                         "solved_step": solved["step"] if solved else None})  # fmt: skip
-        steps = [r["solved_step"] for r in runs if r["solved_step"] is not None]
-        finals = [r["evals"][-1]["return_mean"] for r in runs if r["evals"]]
-        var = self.variants[v]
-        return {"name": var.name, "about": var.about, "config": to_dict(var.config),
-                "runs": runs, "solved": len(steps),
-                "median_solved_step": statistics.median(steps) if steps else None,
-                "final_returns": finals,
-                "final_return_iqm": iqm_estimate(finals).to_dict() if finals else None}  # fmt: skip
+def curve_iqm(runs: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """The learning curve's IQM over seeds: at each evaluation step, the IQM of the greedy
+    returns of the seeds evaluated there, with its 95 % bootstrap interval (the
+    uncertainty of that IQM, not the spread of the runs) and how many seeds it counts."""
+    by_step: dict[int, list[float]] = {}
+    for run in runs:
+        for e in run["evals"]:
+            by_step.setdefault(e["step"], []).append(e["return_mean"])
+    return [{"step": step, "seeds": len(values), **iqm_estimate(values).to_dict()}
+            for step, values in sorted(by_step.items())]  # fmt: skip
 
 
 def against_first(variants: list[dict[str, Any]]) -> list[dict[str, Any]]:
@@ -247,28 +274,24 @@ def against_first(variants: list[dict[str, Any]]) -> list[dict[str, Any]]:
 CHUNK = 25  # env steps per advance inside a worker's chunk
 
 
-def mark(comparison: Comparison) -> dict[str, Any]:
-    """What a page's replica of a comparison holds (``ddpg_core.serve.pool`` syncs)."""
+def mark(comparison: ComparisonView) -> dict[str, Any]:
+    """What a page's view of a comparison holds (``ddpg_core.serve.pool`` syncs)."""
     return {"steps": comparison.steps, "evals": {k: len(e) for k, e in comparison.evals.items()}}
 
 
 def snapshot(comparison: Comparison, since: dict[str, Any]) -> dict[str, Any]:
-    """What changed in ``comparison`` since a replica's ``mark`` (the worker's side)."""
+    """What changed in ``comparison`` since a view's ``mark`` (the worker's side)."""
     return {"steps": comparison.steps, "wall_s": comparison.wall_s,
             "finished": comparison.finished, "diverged_at": comparison.diverged_at,
             "evals": {k: e[since["evals"][k]:] for k, e in comparison.evals.items()}}  # fmt: skip
 
 
-def apply(replica: Comparison, snap: dict[str, Any]) -> None:
-    """Bring a page's replica up to the worker's comparison."""
-    replica.steps, replica.wall_s, replica.finished = (
-        snap["steps"],
-        snap["wall_s"],
-        snap["finished"],
-    )
-    replica.diverged_at = dict(snap["diverged_at"])
+def apply(view: ComparisonView, snap: dict[str, Any]) -> None:
+    """Bring a page's view up to the worker's comparison."""
+    view.steps, view.wall_s, view.finished = snap["steps"], snap["wall_s"], snap["finished"]
+    view.diverged_at = dict(snap["diverged_at"])
     for key, new in snap["evals"].items():
-        replica.evals[key].extend(new)
+        view.evals[key].extend(new)
 
 
 class _Batch:

@@ -79,7 +79,36 @@ def recipe(algo: str, env_id: str, seed: int = 0, **options: Any) -> Callable[..
     return partial(Trainer, algo, env_id=env_id, seed=seed, **options)
 
 
-class Trainer:
+class RunState:
+    """What a Trainer and a page's view of it (``ddpg_core.serve.snapshot.TrainerView``)
+    both are: an agent with its config, its History, the instruments its page registered."""
+
+    agent: Agent
+    config: AgentConfig
+    env_id: str
+    history: History
+    callbacks: list[Callback]
+
+    def callback(self, kind: type[C]) -> C | None:
+        """This run's instrument of ``kind`` (None if its page did not register one)."""
+        return next((c for c in self.callbacks if isinstance(c, kind)), None)
+
+    @property
+    def diverged(self) -> bool:
+        return self.history.status == "diverged"
+
+    def solved_eval(self) -> dict | None:
+        """The first evaluation that counts as solved (``evaluation.first_solved``), or None."""
+        return first_solved(self.history.evals, self.env_id)
+
+    def configure(self, config: AgentConfig) -> None:
+        """Apply new live knobs now (a Trainer's between chunks: ``set_config`` hands them over)."""
+        if config != self.config:
+            self.agent.configure(config)
+            self.config = config
+
+
+class Trainer(RunState):
     """Runs one agent on one environment; owns env, buffer, agent and History."""
 
     def __init__(
@@ -125,14 +154,6 @@ class Trainer:
         self._start_episode(seed=int(env_seed))
 
     # ---------------------------------------------------------------- control
-    def callback(self, kind: type[C]) -> C | None:
-        """This trainer's instrument of ``kind`` (None if its page did not register one)."""
-        return next((c for c in self.callbacks if isinstance(c, kind)), None)
-
-    @property
-    def diverged(self) -> bool:
-        return self.history.status == "diverged"
-
     @property
     def next_config(self) -> AgentConfig:
         """The knobs the next chunk trains with: those handed over, else the current."""
@@ -194,12 +215,6 @@ class Trainer:
         if self._pending is not None:
             self.configure(self._pending)
             self._pending = None
-
-    def configure(self, config: AgentConfig) -> None:
-        """Apply new live knobs now (between chunks: ``set_config`` hands them over)."""
-        if config != self.config:
-            self.agent.configure(config)
-            self.config = config
 
     def learn_once(self) -> None:
         """One learning step on a fresh minibatch, with no env step (the lessons' "Do one
@@ -325,7 +340,3 @@ class Trainer:
         for instrument in self.callbacks:
             instrument.on_evaluate(self, row, episode)
         return row
-
-    def solved_eval(self) -> dict | None:
-        """The first evaluation that counts as solved (``evaluation.first_solved``), or None."""
-        return first_solved(self.history.evals, self.env_id)

@@ -10,7 +10,8 @@ from ddpg_core.envs.mujoco_render import MUJOCO_IDS, MujocoFrames, RenderError, 
 from ddpg_core.evaluation import solve_threshold
 from ddpg_core.labs.rollout import record_episode
 from ddpg_core.results.inverted_pendulum import critic_sentence, learning_sentence, td3_sentence
-from ddpg_core.trainer import Trainer, recipe
+from ddpg_core.serve.snapshot import TrainerView
+from ddpg_core.trainer import recipe
 from ddpg_core.ui import live_run, live_trainer
 from ddpg_core.ui.entry import require_app_navigation
 from ddpg_core.ui.links import link_choice, settings_link
@@ -170,7 +171,7 @@ def frames() -> MujocoFrames:
     return shared_frames(env_id)
 
 
-def show_frame(trainer: Trainer) -> None:
+def show_frame(trainer: TrainerView) -> None:
     try:
         image = frames().frame(physical_state(trainer.env))
     except RenderError as err:
@@ -193,7 +194,7 @@ def value_ceiling(config) -> float:
     return REWARD_MAX[env_id] / (1 - config.gamma)
 
 
-def render(trainer: Trainer) -> None:
+def render(trainer: TrainerView) -> None:
     picture, chart = st.columns([2, 3])
     with picture:
         show_frame(trainer)
@@ -233,7 +234,7 @@ st.markdown(
 )
 
 
-def play_episode(trainer: Trainer) -> None:
+def play_episode(trainer: TrainerView) -> None:
     """Record one greedy episode and keep it as an animated GIF of MuJoCo frames."""
     agent = trainer.agent
     try:
@@ -246,9 +247,9 @@ def play_episode(trainer: Trainer) -> None:
 
 
 run = live_run(KEY)
-if st.button("Play one episode", key="apps.watch", icon=":material/movie:") and run and run.trainer:
+if st.button("Play one episode", key="apps.watch", icon=":material/movie:") and run and run.view:
     with st.spinner("Running the episode and rendering the frames..."), run.turn():
-        play_episode(run.trainer)  # the page's replica: the weights as of this moment
+        play_episode(run.view)  # the page's view: the weights as of this moment
 if st.session_state.get("apps.gif", (None,))[0] == env_id:
     _, gif, total = st.session_state["apps.gif"]
     st.image(gif, caption=f"Return of this episode: {total:.1f}")

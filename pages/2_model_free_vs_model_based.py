@@ -25,7 +25,8 @@ from ddpg_core.labs.mpc import (
     plan_episodes,
     seconds_per_action,
 )
-from ddpg_core.trainer import Trainer, recipe
+from ddpg_core.serve.snapshot import TrainerView
+from ddpg_core.trainer import recipe
 from ddpg_core.ui import live_trainer, show_source
 from ddpg_core.ui.entry import require_app_navigation
 from ddpg_core.ui.experiment import experiments_section
@@ -371,7 +372,7 @@ build_ddpg = recipe(
 )
 
 
-def render_ddpg(trainer: Trainer) -> None:
+def render_ddpg(trainer: TrainerView) -> None:
     c1, c2, c3 = st.columns(3)
     c1.metric(
         "Gradient updates",
@@ -392,7 +393,7 @@ def render_ddpg(trainer: Trainer) -> None:
     cost_table(trainer, act_ms)
 
 
-def cost_table(trainer: Trainer, act_ms: float) -> None:
+def cost_table(trainer: TrainerView, act_ms: float) -> None:
     st.subheader("What each one spends")
     evals = trainer.history.evals
     planned: StartsResult | None = st.session_state.get("mb.eval")

@@ -13,6 +13,7 @@ from ddpg_core.evaluation import solve_threshold
 from ddpg_core.experiments.dp import crossing_row
 from ddpg_core.labs import probe
 from ddpg_core.results.qlearning import cart_sentence, pendulum_sentence
+from ddpg_core.serve.snapshot import TrainerView
 from ddpg_core.tabular.control import (
     CLIFF,
     MAX_EPISODES,
@@ -384,7 +385,7 @@ def worked_update(cfg: QLearningConfig, run_seed: int) -> tuple[str, int]:
     return update_latex(trainer), int(np.sum(trainer.agent.q == cfg.init_q))
 
 
-def update_latex(trainer: Trainer) -> str:
+def update_latex(trainer: Trainer | TrainerView) -> str:
     update, grid = trainer.agent.last_update, state_grid(trainer.env)
     torque = float(action_values(trainer.env)[int(update["a"])][0])
     cfg = trainer.agent.config
@@ -424,7 +425,7 @@ equation_beside_code(
 build = recipe("qlearning", ENV_ID, seed, eval_every=5_000, eval_episodes=5)
 
 
-def render(trainer: Trainer) -> None:
+def render(trainer: TrainerView) -> None:
     agent, grid, torques = trainer.agent, state_grid(trainer.env), action_values(trainer.env)
     update = agent.last_update
     maps = probe.q_table_maps(
@@ -465,7 +466,7 @@ def table_metrics(agent: QLearningAgent, maps: probe.ValueMaps) -> None:
     cols[2].metric("ε now", f"{agent.epsilon:.2f}", help="chance of a random action")
 
 
-def last_update(trainer: Trainer) -> None:
+def last_update(trainer: TrainerView) -> None:
     st.markdown("**The last update, with its numbers**")
     if not trainer.agent.last_update:
         st.caption("Press Step or Train: the latest update appears here.")

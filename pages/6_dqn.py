@@ -14,6 +14,7 @@ from ddpg_core.evaluation import solve_threshold
 from ddpg_core.instruments.timeline import Timeline
 from ddpg_core.instruments.update import UpdateTracer
 from ddpg_core.labs import probe
+from ddpg_core.serve.snapshot import TrainerView
 from ddpg_core.tabular.linear import (
     BAIRD_BOUND,
     BAIRD_VARIANTS,
@@ -513,7 +514,7 @@ build = recipe(
 
 
 # ---------------------------------------------------------------------- the run
-def render(trainer: Trainer) -> None:
+def render(trainer: TrainerView) -> None:
     history = trainer.history
     st.caption(f"ε now: {trainer.agent.epsilon:.2f} (chance of a random action)")
     charts = (
@@ -554,7 +555,7 @@ def render(trainer: Trainer) -> None:
     )
 
 
-def look_inside(trainer: Trainer) -> None:
+def look_inside(trainer: TrainerView) -> None:
     """The replay buffer, and one update with its numbers (when paused or stepped)."""
     replay_contents("dqn", trainer, ENV_ID)
     torques = action_values(trainer.env)[:, 0]

@@ -14,7 +14,8 @@ from ddpg_core.instruments.timeline import Timeline
 from ddpg_core.instruments.update import UpdateTracer
 from ddpg_core.labs import probe
 from ddpg_core.results import join, signed
-from ddpg_core.trainer import Trainer, recipe
+from ddpg_core.serve.snapshot import TrainerView
+from ddpg_core.trainer import recipe
 from ddpg_core.ui import (
     Drawing,
     Knob,
@@ -284,7 +285,7 @@ build = recipe(
 
 
 # ---------------------------------------------------------------------- the run
-def render(trainer: Trainer) -> None:
+def render(trainer: TrainerView) -> None:
     agent, past = agent_at("dpg", trainer)
     cut = probe.critic_slice(agent, obs)
     left, right = st.columns(2)
@@ -312,7 +313,7 @@ def render(trainer: Trainer) -> None:
         greedy_replay("dpg", ENV_ID, past, trainer)
 
 
-def look_inside(trainer: Trainer) -> None:
+def look_inside(trainer: TrainerView) -> None:
     """One update with its numbers (when paused or stepped)."""
     one_update("dpg", trainer, ENV_ID)
 

@@ -18,6 +18,7 @@ from ddpg_core.instruments.timeline import Timeline
 from ddpg_core.instruments.update import UpdateTracer
 from ddpg_core.labs import probe
 from ddpg_core.results.cart_presets import balance_sentence, swingup_sentence
+from ddpg_core.serve.snapshot import TrainerView
 from ddpg_core.trainer import Trainer, recipe, replay_buffer
 from ddpg_core.ui import (
     Drawing,
@@ -197,7 +198,7 @@ build = recipe("ddpg", env_id, seed, callbacks=INSTRUMENTS)
 
 
 # ---------------------------------------------------------------------- the run
-def returns_and_replay(trainer: Trainer) -> None:
+def returns_and_replay(trainer: TrainerView) -> None:
     """The returns chart (made again only at a new episode or evaluation) and the replay."""
     history, run = trainer.history, id(trainer)
     left, right = st.columns([3, 2])
@@ -215,7 +216,7 @@ def returns_and_replay(trainer: Trainer) -> None:
         replay(trainer)
 
 
-def diagnostics(trainer: Trainer) -> None:
+def diagnostics(trainer: TrainerView) -> None:
     """What the critic, the losses, the targets and the noise do, and both networks' maps."""
     history, run = trainer.history, id(trainer)
     logged = (run, len(history.metrics.get("step", ())))
@@ -247,7 +248,7 @@ def diagnostics(trainer: Trainer) -> None:
     heatmaps(trainer)
 
 
-def replay(trainer: Trainer) -> None:
+def replay(trainer: TrainerView) -> None:
     """The latest finished episode as a looping GIF, swapped for a newer one every few seconds."""
     episodes = trainer.history.episodes
     st.markdown("**Latest training episode**")
@@ -268,7 +269,7 @@ def replay(trainer: Trainer) -> None:
     st.image(gif, caption=caption)
 
 
-def heatmaps(trainer: Trainer) -> None:
+def heatmaps(trainer: TrainerView) -> None:
     """Actor and critic on a grid of states, now or at a past evaluation (the timeline),
     drawn anew when the networks shown have changed; beside them that time's greedy episode."""
     agent, past = agent_at("ddpg", trainer)
@@ -294,7 +295,7 @@ def map_figures(agent: DDPGAgent) -> tuple:
     return viz.actor_critic_map_figures(probe.actor_critic_maps(agent, env_id))
 
 
-def look_inside(trainer: Trainer) -> None:
+def look_inside(trainer: TrainerView) -> None:
     """The replay buffer, and one update with its numbers (when paused or stepped)."""
     replay_contents("ddpg", trainer, env_id)
     one_update("ddpg", trainer, env_id)

@@ -1,5 +1,6 @@
 """AppTest: the Compare lesson (pages/10_compare.py): its widgets, and a short comparison."""
 
+import json
 import time
 from pathlib import Path
 
@@ -86,14 +87,14 @@ def test_a_short_comparison_trains_in_a_worker_and_matches_a_headless_one(page):
     page.button(key="compare.train").click().run()
     run = page.session_state["live_comparison.compare"]
     deadline = time.monotonic() + 120
-    while not run.trainer.finished and time.monotonic() < deadline:
+    while not run.view.finished and time.monotonic() < deadline:
         run.sync()
         time.sleep(0.5)
     page.run()
     assert not page.exception and not page.error
     assert _metric(page, "Env steps per agent") == "2,000 of 2,000"
     assert page.button(key="compare.train").disabled  # finished: Reset starts again
-    shown = page.session_state["live_comparison.compare"].trainer.result()
+    shown = page.session_state["live_comparison.compare"].view.result()
     headless = Comparison(ComparisonSpec("Pendulum-v1", ("ddpg", "tau-1"), 2, 2_000))
     headless.advance(2_000)
     for a, b in zip(shown["variants"], headless.result()["variants"], strict=True):
@@ -105,6 +106,12 @@ def test_a_short_comparison_trains_in_a_worker_and_matches_a_headless_one(page):
     assert "A run of **tau-1** ends above a run of **ddpg** with probability" in sentences
     assert "the IQM of its seeds' last greedy returns is" in sentences
     assert any("interquartile mean" in c.value for c in page.caption)
+    charts = {chart.proto.spec and json.loads(chart.proto.spec)["layout"]["title"]["text"]
+              for chart in page.get("plotly_chart")}  # fmt: skip
+    assert {
+        "Greedy return: IQM over seeds, and its 95 % interval",
+        "Performance profile: share of seeds whose last return is at least x",
+    } <= charts
     # the seed planner: half as wide intervals take four times the seeds (2 -> 8)
     assert page.select_slider(key="compare.narrower").value == 2
     plan = page.button(key="compare.plan")

@@ -104,3 +104,36 @@ def test_a_run_that_fails_is_a_message_and_the_page_goes_on(monkeypatch):
         "The experiment stopped: the critic's loss is not finite. Run it again."
     ]
     assert not any(m.value == "**What happened**" for m in at.markdown)
+
+
+def test_run_on_new_seeds_shows_each_block_below_the_first_result():
+    """Lesson 5's cliff (about a second a run): the same experiment on seeds 10–19, then
+    20–29, each below the first result with its outcome against seeds 0–9's; then no more."""
+    [exp] = [e for e in EXPERIMENTS if e.key == "q.cliff"]
+    at = _page(exp)
+    at.radio(key=f"{exp.key}.prediction").set_value(exp.expected).run()
+    at.button(key=f"{exp.key}.run").click().run()
+    first = at.markdown[[m.value for m in at.markdown].index("**What happened**") + 1].value
+    assert at.button(key=f"{exp.key}.new_seeds").label == "Run on new seeds (10–19)"
+    at.button(key=f"{exp.key}.new_seeds").click().run()
+    assert not at.exception
+    texts = [m.value for m in at.markdown]
+    block = texts.index("**The same experiment on seeds 10–19**")
+    assert texts[block + 1].startswith("SARSA: greedy path") and texts[block + 1] != first
+    assert texts[block + 2].endswith(
+        ("the same outcome as seeds 0–9.", "not the outcome of seeds 0–9.")
+    )
+    at.button(key=f"{exp.key}.new_seeds").click().run()
+    assert "**The same experiment on seeds 20–29**" in [m.value for m in at.markdown]
+    assert f"{exp.key}.new_seeds" not in [button.key for button in at.button]
+    assert any("every block of new seeds this server offers" in c.value for c in at.caption)
+
+
+def test_an_experiments_seeds_are_0_to_n_minus_1_and_new_ones_come_in_blocks():
+    exp = EXPERIMENTS[0]
+    with pytest.raises(ValueError, match="never picked"):
+        Experiment(**{**exp.__dict__, "seeds": (0, 1, 3)})
+    seeded = Experiment(**{**exp.__dict__, "seeds": (0, 1, 2, 3, 4)})
+    assert seeded.new_seeds(1) == (5, 6, 7, 8, 9) and seeded.new_seeds(2) == tuple(range(10, 15))
+    with pytest.raises(ValueError, match="blocks 1 to 2"):
+        seeded.new_seeds(3)

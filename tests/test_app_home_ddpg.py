@@ -104,7 +104,7 @@ def test_step_trains_and_a_live_knob_applies_without_a_restart(ddpg):
     assert not ddpg.info and _steps(ddpg) == 200
     ddpg.button(key="ddpg.step").click().run()
     assert _steps(ddpg) == 400
-    assert ddpg.session_state["live_trainer.ddpg"].trainer.config.tau == 0.05
+    assert ddpg.session_state["live_trainer.ddpg"].view.config.tau == 0.05
 
 
 def test_structural_knob_restarts_with_a_notice(ddpg):
@@ -112,22 +112,22 @@ def test_structural_knob_restarts_with_a_notice(ddpg):
     ddpg.select_slider(key="ddpg.fast.hidden_sizes").set_value("32-32").run()
     assert "network width" in ddpg.info[0].value and "step 0" in ddpg.info[0].value
     assert _steps(ddpg) == 0
-    assert ddpg.session_state["live_trainer.ddpg"].trainer.config.hidden_sizes == (32, 32)
+    assert ddpg.session_state["live_trainer.ddpg"].view.config.hidden_sizes == (32, 32)
     ddpg.button(key="ddpg.step").click().run()
     ddpg.radio(key="ddpg.preset").set_value("paper").run()
     assert ddpg.info[0].value.startswith("You changed preset,") and _steps(ddpg) == 0
-    assert ddpg.session_state["live_trainer.ddpg"].trainer.config.hidden_sizes == (400, 300)
+    assert ddpg.session_state["live_trainer.ddpg"].view.config.hidden_sizes == (400, 300)
 
 
 def _trained(run, steps: int, timeout_s: float = 30.0) -> int:
-    """Sync the page's replica until its worker has trained ``steps`` env steps."""
+    """Sync the page's view until its worker has trained ``steps`` env steps."""
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
         run.sync()
-        if run.trainer.steps >= steps:
+        if run.view.steps >= steps:
             break
         time.sleep(0.1)
-    return run.trainer.steps
+    return run.view.steps
 
 
 def test_train_runs_in_the_background_and_pause_stops_it(ddpg):
@@ -141,12 +141,12 @@ def test_train_runs_in_the_background_and_pause_stops_it(ddpg):
     paused = _steps(ddpg)
     time.sleep(0.5)
     ddpg.run()
-    assert _steps(ddpg) == paused == run.trainer.steps
+    assert _steps(ddpg) == paused == run.view.steps
     assert not ddpg.button(key="ddpg.train").disabled
 
 
 def test_the_page_draws_while_its_run_trains(ddpg):
-    """A turn brings the replica up to a worker that went on training in between (that the
+    """A turn brings the view up to a worker that went on training in between (that the
     worker answers between two chunks is tests/test_pool.py's; how fast, bench/ws_load.py's)."""
     ddpg.button(key="ddpg.train").click().run()
     run = ddpg.session_state["live_trainer.ddpg"]
@@ -329,7 +329,7 @@ def test_each_drawing_draws_in_order_and_one_failing_leaves_the_others():
 def _two_evaluations(ddpg, first: float, second: float) -> None:
     """Give the page's trainer evaluations at steps 500 and 1,000 (after 0.4 and 1.25 s)
     with these mean returns, and run the page."""
-    trainer = ddpg.session_state["live_trainer.ddpg"].trainer
+    trainer = ddpg.session_state["live_trainer.ddpg"].view
     trainer.history.evals += [
         {"step": step, "return_mean": value, "return_std": 1.0, "wall_s": wall_s,
          "q_pred": 0.0, "mc_return": 0.0}

@@ -176,7 +176,7 @@ def test_lesson7_trains_td3_beside_ddpg_on_the_same_task():
     ok(at.radio(key="apps.learner").set_value("td3").run())
     assert "learner" in at.info[0].value and "step 0" in at.info[0].value  # a new agent
     ok(at.button(key="apps.ddpg.step").click().run())
-    trainer = at.session_state["live_trainer.apps.ddpg"].trainer
+    trainer = at.session_state["live_trainer.apps.ddpg"].view
     assert trainer.algo.name == "td3" and trainer.steps == 200
     assert trainer.config == get_algo("td3").config("fast")
 

@@ -80,7 +80,7 @@ def _warnings(at: AppTest) -> list[str]:
 
 def _history(at: AppTest, key: str) -> dict:
     """What the run learned, without its clock (wall_s)."""
-    history = at.session_state[f"live_trainer.{key}"].trainer.history.to_dict()
+    history = at.session_state[f"live_trainer.{key}"].view.history.to_dict()
     evals = [{k: v for k, v in e.items() if k != "wall_s"} for e in history["evals"]]
     return {**history, "evals": evals}
 

@@ -19,6 +19,8 @@ from ddpg_core import cli
 from ddpg_core.agents import get_algo
 from ddpg_core.checkpoint import checkpoint_bytes
 from ddpg_core.course import LESSONS
+from ddpg_core.serve import snapshot
+from ddpg_core.serve.snapshot import TrainerView
 from ddpg_core.trainer import Trainer
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -36,8 +38,8 @@ def _steps(at: AppTest) -> int:
     return int(_metric(at, "Env steps").replace(",", ""))
 
 
-def _trainer(at: AppTest) -> Trainer:
-    return at.session_state["live_trainer.ddpg"].trainer
+def _trainer(at: AppTest) -> TrainerView:
+    return at.session_state["live_trainer.ddpg"].view
 
 
 def _read(markdown: str) -> str:
@@ -81,6 +83,8 @@ def test_uploaded_checkpoint_acts_like_the_original(ddpg, trained):
     assert _metric(ddpg, "Eval return") != "–"  # the loaded actor was evaluated at once
     _ok(ddpg.button(key="ddpg.step").click().run())
     assert _steps(ddpg) == STEP and _trainer(ddpg) is loaded  # it trains on from the file
+    run = ddpg.session_state["live_trainer.ddpg"]  # the worker's copy was evaluated at load too
+    assert run.apply("count", snapshot.mark)["evals"] == snapshot.mark(loaded)["evals"] == 1
 
 
 def test_the_pages_download_loads_into_another_session_with_the_same_actions(monkeypatch):

@@ -56,17 +56,17 @@ def test_lesson3_shows_knobs_table_and_update_rule(lesson3):
 def test_lesson3_step_trains_and_shows_the_numbers_of_the_last_update(lesson3):
     _step(lesson3, "q")
     assert metrics(lesson3)["Env steps"] == "1,000"
-    update = _run(lesson3, "q").trainer.agent.last_update
+    update = _run(lesson3, "q").view.agent.last_update
     latex = " ".join(e.value for e in lesson3.latex)
     assert rf"\mathbf{{{update['q_new']:.3g}}}" in latex
     assert metrics(lesson3)["States visited"] != "0%"
 
 
 def test_lesson3_live_knob_reaches_the_agent_without_restart(lesson3):
-    steps = _run(lesson3, "q").trainer.steps
+    steps = _run(lesson3, "q").view.steps
     ok(lesson3.slider(key="q.alpha").set_value(0.5).run())
     _step(lesson3, "q")
-    trainer = _run(lesson3, "q").trainer
+    trainer = _run(lesson3, "q").view
     assert trainer.agent.config.alpha == 0.5
     assert trainer.steps == steps + 1_000
 
@@ -75,7 +75,7 @@ def test_lesson3_changing_bins_rebuilds_the_table(lesson3):
     ok(lesson3.select_slider(key="q.angle_bins").set_value(9).run())
     assert _restarted(lesson3)
     assert metrics(lesson3)["Env steps"] == "0"
-    assert _run(lesson3, "q").trainer.agent.q.shape == (9 * 21, 5)
+    assert _run(lesson3, "q").view.agent.q.shape == (9 * 21, 5)
 
 
 # ------------------------------------------------------------------------- lesson 6
@@ -106,7 +106,7 @@ def test_lesson4_step_trains(lesson4):
 def test_lesson4_target_switch_rebuilds_and_hides_its_period(lesson4):
     ok(lesson4.toggle(key="dqn.target_network").set_value(False).run())
     assert _restarted(lesson4)
-    assert _run(lesson4, "dqn").trainer.config.target_network is False
+    assert _run(lesson4, "dqn").view.config.target_network is False
     assert "dqn.copy_every" not in [s.key for s in lesson4.select_slider]
     _step(lesson4, "dqn")
     assert metrics(lesson4)["Env steps"] == "200"
@@ -114,18 +114,18 @@ def test_lesson4_target_switch_rebuilds_and_hides_its_period(lesson4):
 
 def test_lesson4_replay_off_learns_from_the_first_step(lesson4):
     ok(lesson4.toggle(key="dqn.replay").set_value(False).run())
-    config = _run(lesson4, "dqn").trainer.config
+    config = _run(lesson4, "dqn").view.config
     assert (config.replay, config.learning_starts) == (False, 0)  # no buffer to fill
     assert not any("fill the replay buffer" in c.value for c in lesson4.caption)
     ok(lesson4.toggle(key="dqn.replay").set_value(True).run())
-    assert _run(lesson4, "dqn").trainer.config.learning_starts == 1_000
+    assert _run(lesson4, "dqn").view.config.learning_starts == 1_000
 
 
 def test_lesson4_live_learning_rate(lesson4):
     ok(lesson4.select_slider(key="dqn.lr").set_value(3e-4).run())
     assert not _restarted(lesson4)  # a live knob
     _step(lesson4, "dqn")
-    optimiser = _run(lesson4, "dqn").trainer.agent.opt
+    optimiser = _run(lesson4, "dqn").view.agent.opt
     assert optimiser.param_groups[0]["lr"] == 3e-4
 
 
@@ -143,7 +143,7 @@ def test_lesson5_shows_the_correct_gradient_and_the_slice(lesson5):
     joined = " ".join(latex)  # ... taught as the limit of the stochastic gradient
     assert r"\log \pi_\theta(a \mid s)" in joined and r"\log \pi_\theta(s)" not in joined
     assert any("actor_loss" in c.value for c in lesson5.code)
-    config = _run(lesson5, "dpg").trainer.config
+    config = _run(lesson5, "dpg").view.config
     assert (config.replay, config.target_networks) == (False, False)
     assert len(lesson5.get("plotly_chart")) == 4  # scene, Q slice, returns, losses
 
@@ -160,7 +160,7 @@ def test_lesson5_step_and_state_sliders(lesson5):
 def test_lesson5_switching_both_stabilisers_on_makes_ddpg(lesson5):
     ok(lesson5.toggle(key="dpg.replay").set_value(True).run())
     ok(lesson5.toggle(key="dpg.target_networks").set_value(True).run())
-    config = _run(lesson5, "dpg").trainer.config
+    config = _run(lesson5, "dpg").view.config
     assert config.replay and config.target_networks
     assert config.buffer_size > config.batch_size > 1  # a real buffer, minibatches
     from ddpg_core.agents import get_algo

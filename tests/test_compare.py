@@ -108,6 +108,8 @@ def test_compare_on_the_command_line_writes_the_schema(tmp_path):
     assert [v["name"] for v in data["variants"]] == ["ddpg", "tau=1"]
     run = data["variants"][1]["runs"][0]
     assert {"seed", "evals", "solved_step"} <= set(run) and run["evals"][0]["step"] == 300
+    curve = data["variants"][1]["curve_iqm"]  # the learning curve's IQM, in the JSON too
+    assert [p["step"] for p in curve] == [300, 600] and all(p["seeds"] == 2 for p in curve)
     assert {"name", "config", "runs", "solved", "median_solved_step", "final_returns",
             "final_return_iqm"} <= set(data["variants"][0])  # fmt: skip
     for v in data["variants"]:  # the statistics are those of the seeds' last returns
@@ -175,3 +177,37 @@ def test_without_a_solve_line_the_sentences_and_table_speak_of_returns_only():
         "**ddpg**: the IQM of its seeds' last greedy returns is 120."  # one seed: no interval
     )
     assert summary_rows(result)[0]["solved"] == "no solve line"
+
+
+def test_the_curve_iqm_is_each_steps_iqm_over_the_seeds_with_its_interval():
+    """Four seeds at one step: the IQM keeps the middle two ((-300 + -200) / 2); one seed at
+    the next step: its value, and no interval."""
+    from ddpg_core.compare import curve_iqm
+
+    runs = [{"evals": [{"step": 500, "return_mean": r}]} for r in (-900.0, -300.0, -200.0, -100.0)]
+    runs[0]["evals"].append({"step": 1_000, "return_mean": -150.0})
+    first, second = curve_iqm(runs)
+    assert (first["step"], first["seeds"], first["value"]) == (500, 4, -250.0)
+    assert first["low"] <= first["value"] <= first["high"]
+    assert second == {"step": 1_000, "seeds": 1, "value": -150.0, "low": None, "high": None}
+
+
+def test_the_performance_profile_is_the_share_of_runs_at_or_above_each_return():
+    from ddpg_core.viz.compare import profile_points
+
+    xs, shares = profile_points([-100.0, -400.0, -150.0, -900.0])
+    assert xs == [-900.0, -400.0, -150.0, -100.0] and shares == [1.0, 0.75, 0.5, 0.25]
+
+
+def test_a_comparisons_result_is_worked_out_again_only_when_an_evaluation_comes_in():
+    from ddpg_core.compare import ComparisonView
+
+    view = ComparisonView(ComparisonSpec("Pendulum-v1", ("ddpg", "tau-1"), 2, 1_000))
+    first = view.result()
+    view.steps, view.wall_s = 10, 1.5  # a sync with no new evaluation
+    again = view.result()
+    assert again["variants"] is first["variants"] and (again["steps"], again["wall_s"]) == (10, 1.5)
+    view.evals[0, 0].append({"step": 500, "return_mean": -300.0})
+    assert view.result()["variants"][0]["runs"][0]["evals"] == [
+        {"step": 500, "return_mean": -300.0}
+    ]

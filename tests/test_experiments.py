@@ -107,6 +107,38 @@ def test_an_outcome_is_read_from_the_seeds_every_way_it_can_go():
     assert outcome(_runs(None, None, None), _runs(None, None, None), 6_000) == 2
 
 
+def test_a_fixed_budget_run_says_how_many_evaluations_after_its_first_solve_stayed_solved():
+    """A run that solves at 1,000 and then loses it twice: 2 of its 4 later evaluations
+    held; one that never solved, or stopped at its solve, has none to count."""
+    from ddpg_core.experiments.arms import SeedRun, stability_rows, stability_sentence
+
+    curve = ((500, -600.0), (1_000, -180.0), (1_500, -250.0), (2_000, -150.0),
+             (2_500, -300.0), (3_000, -120.0))  # fmt: skip
+    lost = SeedRun(0, 3_000, 1_000, -120.0, -120.0, False, returns=curve)
+    never = SeedRun(1, 3_000, None, -700.0, -500.0, False, returns=((3_000, -700.0),))
+    stopped = SeedRun(2, 1_000, 1_000, -190.0, -190.0, False, returns=curve[:2])
+    assert lost.held(-200) == (2, 4) and never.held(-200) == (0, 0) == stopped.held(-200)
+    gone = SeedRun(3, 1_700, 1_000, -250.0, -180.0, True, returns=curve[:3])  # then diverged
+    assert gone.held(-200) == (0, 2)  # its one later evaluation lost it, and so did diverging
+    text = stability_sentence("τ = 1", [lost, never, stopped], 3_000, -200)
+    assert text.startswith("τ = 1: 2 of 3 seeds solved within 3,000 steps (at 1,000 and 1,000)")
+    assert "2 of 4 stayed at or above −200" in text and "IQM −337 [" in text  # 3: none trimmed
+    rows = stability_rows("τ = 1", [lost, never], -200)
+    assert [r["stayed solved after it"] for r in rows] == ["2 of 4", "—"]
+    assert [r["first solved at"] for r in rows] == ["1,000", "—"]
+
+
+def test_the_hard_copy_outcome_names_the_copy_periods_that_did_as_well():
+    from ddpg_core.experiments.ddpg import copy_outcome
+
+    base, fine, short = _runs(1_500, 2_000), _runs(2_000, 2_500), _runs(None, 5_500)
+    assert copy_outcome(base, [fine, fine, fine]) == 0
+    assert copy_outcome(base, [fine, fine, short]) == 1  # the measured case
+    assert copy_outcome(base, [fine, short, short]) == 2
+    assert copy_outcome(base, [fine, short, fine]) == 2  # the middle one falls short
+    assert copy_outcome(base, [short, fine, fine]) == 3
+
+
 def _evals(*returns: float) -> list[dict]:
     return [{"step": 100 * (i + 1), "return_mean": r, "wall_s": 0.0} for i, r in enumerate(returns)]
 
@@ -199,25 +231,3 @@ def test_an_experiment_returns_as_soon_as_its_jobs_stop_not_at_the_next_poll(mon
     caller.start()
     caller.join(timeout=120)  # a caller that slept through its poll would still be waiting
     assert results and [r.steps for r in results[0]["short"]] == [300, 300]
-
-
-def test_a_job_that_stops_between_its_sync_and_the_wait_is_synced_once_more(monkeypatch):
-    """The race of a job that finishes just after its sync: its future is done and its
-    last sync showed no results yet. The caller must sync again, not give up."""
-    from concurrent.futures import Future
-
-    from ddpg_core.experiments import arms
-
-    monkeypatch.setattr(arms, "_TRAINED", {})
-    stopped, answers = Future(), iter([None, ["its run"]])
-
-    class Run:
-        def call(self, op, *args):
-            results = next(answers)
-            if results is None:
-                stopped.set_result(None)  # it stops right after answering this sync
-            return {"error": "", "position": 0, "snap": {"results": results, "steps": [5]}}
-
-    flight = arms._Flight([("key",)], name="a run", run=Run(), stopped=stopped)
-    arms._wait([flight], [("key",)], 5, lambda done, now: None)
-    assert arms._TRAINED == {("key",): "its run"}

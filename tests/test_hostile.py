@@ -346,10 +346,11 @@ def test_a_worker_that_stops_answering_is_killed_and_its_learners_told(quick_wat
         learner = workers.open(snapshot.job(QLEARN), get_algo("qlearning").config(),
                                snapshot.job_snapshot, owner="a")  # fmt: skip
         stuck = workers.open(hostile_jobs.Sleeper, 60.0, hostile_jobs.nothing, owner="b")
-        stuck.call("start")  # its first chunk never ends
-        began = time.monotonic()
+        stuck.start()  # its first chunk never ends
+        began, since = time.monotonic(), snapshot.mark(QLEARN(get_algo("qlearning").config()))
         with pytest.raises(WorkerGoneError, match="did not answer and was restarted: press Reset"):
-            learner.call("sync", None, True)
+            while time.monotonic() - began < 10:  # answered until the worker is in that chunk
+                learner.sync(since, True)
         assert time.monotonic() - began < 10  # told within the watchdog's seconds, not 60
         fresh = workers.open(snapshot.job(QLEARN), get_algo("qlearning").config(),
                              snapshot.job_snapshot)  # fmt: skip
@@ -365,7 +366,7 @@ def test_new_runs_go_to_the_worker_with_the_shortest_queue():
         job, snap = snapshot.job(QLEARN), snapshot.job_snapshot
         training, paused = workers.open(job, config, snap), workers.open(job, config, snap)
         assert training.worker is not paused.worker
-        training.call("start")  # its answer reports the queue: one run training there
+        training.start()  # its answer reports the queue: one run training there
         for _ in range(2):  # to the worker that trains nothing, though it holds more runs
             assert workers.open(job, config, snap).worker is paused.worker
     finally:
@@ -382,10 +383,10 @@ def test_a_run_on_its_way_to_a_worker_counts_there_before_the_worker_answers():
         config = get_algo("qlearning").config()
         job, snap = snapshot.job(QLEARN), snapshot.job_snapshot
         slow = workers.open(hostile_jobs.Sleeper, 1.0, hostile_jobs.nothing)
-        slow.call("start")  # its worker now answers once a second
+        slow.start()  # its worker now answers once a second
         quick = workers.open(job, config, snap)
         paused = workers.open(job, config, snap)  # beside ``quick``: 1 run there, 2 here
-        quick.call("start")
+        quick.start()
         assert slow.worker is not quick.worker and paused.worker is quick.worker
         on_its_way = threading.Thread(target=workers.open, args=(job, config, snap))
         on_its_way.start()  # to the slow worker (fewer runs), waiting for its chunk to end
@@ -402,9 +403,9 @@ def test_a_step_that_outlasts_the_orphan_time_is_not_passed_over():
         config = get_algo("ddpg").config()
         build = recipe("ddpg", "Pendulum-v1", eval_every=10**6, eval_episodes=1)
         run = workers.open(snapshot.job(build), config, snapshot.job_snapshot)
-        run.call("apply", snapshot.set_steps, 3_000)  # several seconds, with no sync meanwhile
+        run.apply(snapshot.set_steps, 3_000)  # several seconds, with no sync meanwhile
         run.start_and_wait().result(120)  # the page waits for its Step: never an orphan
-        assert run.call("sync", snapshot.mark(build(config)), True)["snap"]["steps"] == 3_000
+        assert run.sync(snapshot.mark(build(config)), True).snap["steps"] == 3_000
     finally:
         workers.close()
 
@@ -417,7 +418,7 @@ def test_an_answer_the_page_cannot_read_ends_the_worker_not_its_pipe():
         with pytest.raises(WorkerGoneError):
             run.worker.call(run.run_id, "apply", hostile_jobs.unreadable).result(10)
         with pytest.raises(WorkerGoneError):  # at once: the worker is known to be gone
-            run.call("sync", None, True)
+            run.sync(None, True)
     finally:
         workers.close()
 
@@ -441,7 +442,7 @@ def test_download_after_the_worker_died_gives_the_pages_agent(monkeypatch):
     data = made[-1]()
     restored = trainer_from_checkpoint(load_checkpoint(data))
     assert restored.steps == 0 and len(data) > 10_000
-    np.testing.assert_array_equal(restored.agent.act_batch(OBS), run.trainer.agent.act_batch(OBS))
+    np.testing.assert_array_equal(restored.agent.act_batch(OBS), run.view.agent.act_batch(OBS))
 
 
 # ---------------------------------------------------------------------- 6. the CLI
@@ -473,9 +474,9 @@ def test_every_bad_entry_is_one_line_on_the_cli(tmp_path, payload, capsys, path,
 def test_opening_a_page_builds_no_worker_trainer_until_train_or_step():
     at = AppTest.from_file(DDPG_PAGE, default_timeout=60).run()
     run = at.session_state["live_trainer.ddpg"]
-    assert run.trainer is not None and not run.in_worker  # it draws from its replica
+    assert run.view is not None and not run.in_worker  # it draws from its replica
     at.button(key="ddpg.step").click().run()
-    assert run.in_worker and run.trainer.steps == 200
+    assert run.in_worker and run.view.steps == 200
 
 
 def test_the_pool_holds_at_most_its_caps_and_says_which(monkeypatch):
@@ -510,7 +511,7 @@ def test_a_full_server_is_a_message_on_the_page_and_train_works_once_there_is_ro
     assert any("the class server is full" in e.value for e in at.error), at.error
     other.close()
     at.button(key="ddpg.step").click().run()
-    assert not at.error and at.session_state["live_trainer.ddpg"].trainer.steps == 200
+    assert not at.error and at.session_state["live_trainer.ddpg"].view.steps == 200
 
 
 # ------------------------------------------------------------ 8. server settings
@@ -581,12 +582,12 @@ def test_train_stops_at_the_servers_step_cap_and_the_page_says_so(monkeypatch):
     at.button(key="ddpg.train").click().run()
     run = at.session_state["live_trainer.ddpg"]
     deadline = time.monotonic() + 60
-    while run.running or run.trainer.steps < 300:
-        assert time.monotonic() < deadline, run.trainer.steps
+    while run.running or run.view.steps < 300:
+        assert time.monotonic() < deadline, run.view.steps
         time.sleep(0.2)
         run.sync()
     at.run()
-    assert run.trainer.steps == 300
+    assert run.view.steps == 300
     assert any("Training stopped at 300 env steps" in c.value for c in at.caption)
     assert at.button(key="ddpg.train").disabled and at.button(key="ddpg.step").disabled
 

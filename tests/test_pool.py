@@ -5,6 +5,7 @@ import os
 import pickle
 import signal
 import time
+from concurrent.futures import Future
 
 import numpy as np
 import pytest
@@ -12,8 +13,16 @@ import pytest
 from ddpg_core.agents import get_algo
 from ddpg_core.serve import snapshot
 from ddpg_core.serve.live_run import LiveRun
-from ddpg_core.serve.pool import ORPHAN_S, Pool, RemoteError, WorkerGoneError, _Server
-from ddpg_core.serve.snapshot import apply, job_snapshot, mark
+from ddpg_core.serve.pool import (
+    ORPHAN_S,
+    Pool,
+    RemoteError,
+    Sync,
+    WorkerGoneError,
+    _Server,
+    follow,
+)
+from ddpg_core.serve.snapshot import TrainerView, apply, job_snapshot, mark
 from ddpg_core.trainer import recipe
 
 DDPG = recipe("ddpg", "Pendulum-v1", seed=0)
@@ -26,7 +35,7 @@ def _open(pool, build, config):
 
 def _step(run, steps: int) -> None:
     """The Step button: the job's target, then train until the worker says it stopped."""
-    run.call("apply", snapshot.set_steps, steps)
+    run.apply(snapshot.set_steps, steps)
     run.start_and_wait().result(60)
 
 
@@ -38,8 +47,8 @@ def pool():
 
 
 def _synced(run, replica, watched=True):
-    state = run.call("sync", mark(replica), watched)
-    apply(replica, state["snap"])
+    state = run.sync(mark(replica), watched)
+    apply(replica, state.snap)
     return state
 
 
@@ -51,24 +60,24 @@ def test_a_trainer_in_a_worker_trains_what_it_would_train_here(pool):
     config = get_algo("ddpg").config()
     run = _open(pool, DDPG, config)
     _step(run, 700)
-    replica, here = DDPG(config), DDPG(config)
+    replica, here = TrainerView(DDPG(config)), DDPG(config)
     _synced(run, replica)
     assert replica.steps == 700
     here.run(steps=700)
     assert _timeless(replica.history.to_dict()) == _timeless(here.history.to_dict())
     states = np.stack([here.obs, -here.obs])
     assert np.array_equal(replica.agent.act_batch(states), here.agent.act_batch(states))
-    payload = run.call("apply", snapshot.checkpoint_file)  # optimiser state included
+    payload = run.apply(snapshot.checkpoint_file)  # optimiser state included
     assert payload[:4] == b"PK\x03\x04"
 
 
 def test_runs_on_one_core_take_turns_and_each_knows_its_place(pool):
     config = get_algo("qlearning").config()
     runs = [_open(pool, QLEARN, config) for _ in range(3)]
-    replicas = [QLEARN(config) for _ in runs]
+    replicas = [TrainerView(QLEARN(config)) for _ in runs]
     for run in runs:
-        run.call("start")
-    first = [_synced(run, replica)["position"] for run, replica in zip(runs, replicas, strict=True)]
+        run.start()
+    first = [_synced(run, replica).position for run, replica in zip(runs, replicas, strict=True)]
     assert sorted(first) == [0, 1, 2]
     deadline = time.monotonic() + 3.0  # ten turns of 0.3 s
     while time.monotonic() < deadline:
@@ -81,17 +90,17 @@ def test_runs_on_one_core_take_turns_and_each_knows_its_place(pool):
 
 def test_a_run_whose_page_stopped_syncing_is_passed_over_and_keeps_its_place(pool):
     config = get_algo("qlearning").config()
-    run, replica = _open(pool, QLEARN, config), QLEARN(config)
-    run.call("start")
+    run, replica = _open(pool, QLEARN, config), TrainerView(QLEARN(config))
+    run.start()
     time.sleep(ORPHAN_S + 0.5)  # nobody syncs: the worker stops training it
     state = _synced(run, replica, watched=False)
     stopped = replica.steps
     time.sleep(0.5)
-    assert _synced(run, replica, watched=False)["snap"]["steps"] == stopped
-    assert state["running"] and state["position"] is None
+    assert _synced(run, replica, watched=False).snap["steps"] == stopped
+    assert state.running and state.position is None
     _synced(run, replica)  # its page is back: it trains again
     time.sleep(0.5)
-    assert _synced(run, replica)["snap"]["steps"] > stopped
+    assert _synced(run, replica).snap["steps"] > stopped
 
 
 def test_a_failure_in_the_worker_comes_back_as_its_message(pool):
@@ -99,7 +108,7 @@ def test_a_failure_in_the_worker_comes_back_as_its_message(pool):
         _open(pool, recipe("ddpg", "NoSuchEnv-v0"), get_algo("ddpg").config())
     run = _open(pool, DDPG, get_algo("ddpg").config())  # the worker goes on
     _step(run, 10)
-    assert run.call("sync", mark(DDPG(get_algo("ddpg").config())), True)["snap"]["steps"] == 10
+    assert run.sync(mark(DDPG(get_algo("ddpg").config())), True).snap["steps"] == 10
 
 
 def test_a_killed_worker_fails_its_runs_and_a_fresh_one_takes_its_place(pool):
@@ -159,23 +168,53 @@ def test_the_worker_answers_a_page_between_two_chunks_of_training():
     assert events == ["chunk", "chunk", "answer 7", "chunk", "chunk"]
 
 
-def test_a_knob_moved_is_one_message_and_the_replica_shows_it_before_the_worker_trains():
-    """The τ slider: LiveRun.set_config sends one "apply" and no sync; the replica has the
+def test_a_knob_moved_is_one_message_and_the_view_shows_it_before_the_worker_trains():
+    """The τ slider: LiveRun.set_config sends one "apply" and no sync; the view has the
     new τ at once, and a later sync, before the worker's next chunk, still reports it."""
     config = get_algo("ddpg").config()
     run = LiveRun(config)
     run.rebuild(DDPG)
     run.step(10)  # the job exists in a worker now, paused
-    calls, real = [], run._remote.call
-    run._remote.call = lambda op, *args: calls.append(op) or real(op, *args)
+    calls, real = [], run._remote._call
+    run._remote._call = lambda op, *args: calls.append(op) or real(op, *args)
     run.set_config(dataclasses.replace(config, tau=0.5))
-    with run.turn() as replica:  # the redraw after the slider moved
-        assert replica.config.tau == 0.5
+    with run.turn() as view:  # the redraw after the slider moved
+        assert view.config.tau == 0.5
     assert calls == ["apply"]
     run.sync()  # the worker has not trained since: τ = 0.5 is still only handed over
-    assert run.trainer.config.tau == 0.5 and calls == ["apply", "sync"]
+    assert run.view.config.tau == 0.5 and calls == ["apply", "sync"]
     wider = dataclasses.replace(config, tau=0.5, hidden_sizes=(32, 32))  # a new run's change
     run.set_config(wider)  # the worker refuses it: the page keeps the knobs it had
     assert run.config.tau == 0.5 and run.config.hidden_sizes == config.hidden_sizes
-    assert run.trainer.config == run.config and "needs a new run" in run.error
+    assert run.view.config == run.config and "needs a new run" in run.error
     run.rebuild(DDPG)  # closes the job
+
+
+def test_follow_syncs_a_job_once_more_when_it_stops_between_its_sync_and_the_wait():
+    """The race of a job that finishes just after answering a sync: that sync is not its
+    last word. ``follow`` returns only states synced after each job had stopped."""
+    stopped, answers = Future(), iter(["training", "done"])
+
+    class Run:
+        def sync(self, since=None, watched=True):
+            snap = next(answers)
+            if snap == "training":
+                stopped.set_result(None)  # it stops right after answering this sync
+            return Sync(snap, snap == "training", "", 0, 1)
+
+    reports = []
+    states = follow([Run()], [stopped], reports.append, poll_s=3_600.0)
+    assert [state.snap for state in states] == ["done"]
+    assert [[state.snap for state in report] for report in reports] == [["training"]]
+
+
+def test_follow_raises_the_workers_message_when_a_job_fails():
+    stopped = Future()
+    stopped.set_result(None)
+
+    class Run:
+        def sync(self, since=None, watched=True):
+            return Sync(None, False, "Training stopped: the env exploded", None, 1)
+
+    with pytest.raises(RuntimeError, match=r"^the env exploded$"):
+        follow([Run()], [stopped], lambda states: None)

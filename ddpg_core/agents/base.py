@@ -50,9 +50,9 @@ class Agent(abc.ABC):
     last_noise: np.ndarray | None = None
     #: The current epsilon of epsilon-greedy exploration (None: the agent has none).
     epsilon: float | None = None
-    #: The entries of ``state_dict`` that are optimiser state (a drawing replica skips them).
+    #: The entries of ``state_dict`` that are optimiser state (a page's view skips them).
     OPTIMISERS: ClassVar[tuple[str, ...]] = ()
-    #: What a page reads of an agent besides its ``state_dict`` (copied to a replica).
+    #: What a page reads of an agent besides its ``state_dict`` (copied to a page's view).
     SHOWN: ClassVar[tuple[str, ...]] = ("epsilon", "last_noise")
 
     @abc.abstractmethod

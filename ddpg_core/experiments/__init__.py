@@ -9,6 +9,11 @@ Each lesson ends with experiments of one shape (``ddpg_core.ui.experiment`` draw
 4. "What happened" shows the ``Result``: the measured numbers, which outcome that was
    (decided from the numbers, never assumed), and why, in two or three sentences.
 
+An experiment that lists its seeds (``seeds``: 0..N-1, never chosen after seeing them)
+takes others too: ``run(progress, seeds)``. "Run on new seeds" runs it on the next blocks
+of N (``new_seeds``: N..2N-1, then 2N..3N-1), the same blocks for every learner; the
+trained runs are cached (``arms``), so a server trains each block at most once.
+
 ``expected`` is the outcome the settings were chosen to give on every seed they use, and
 ``why`` explains that outcome; the slow test ``tests/test_experiments.py`` runs every
 experiment and checks it. If a run ever measures another outcome, the page says so
@@ -29,6 +34,7 @@ from dataclasses import dataclass
 from ddpg_core.course import KEYS
 
 Progress = Callable[[float, str], None]  # (fraction done in [0, 1], what runs now)
+NEW_BLOCKS = 2  # "Run on new seeds": this many blocks of new seeds per experiment, at most
 
 
 @dataclass(frozen=True)
@@ -50,9 +56,10 @@ class Experiment:
     question: str
     outcomes: tuple[str, ...]
     settings: str  # what is run, in one line: algorithm, what changes, seeds, steps
-    run: Callable[[Progress], Result]
+    run: Callable[..., Result]  # run(progress), or run(progress, seeds) if it has seeds
     expected: int  # the outcome these settings give on every seed (checked by a slow test)
     seconds: float = 30.0  # about how long a run takes here, for the button's help
+    seeds: tuple[int, ...] = ()  # the seeds it runs on, 0..N-1 (none: it has no seeds)
 
     def __post_init__(self) -> None:
         if self.lesson not in KEYS:
@@ -61,6 +68,15 @@ class Experiment:
             raise ValueError(f"{self.key}: an experiment offers 3 or 4 outcomes")
         if not 0 <= self.expected < len(self.outcomes):
             raise ValueError(f"{self.key}: expected must index an outcome")
+        if self.seeds != tuple(range(len(self.seeds))):
+            raise ValueError(f"{self.key}: an experiment's seeds are 0..N-1, never picked")
+
+    def new_seeds(self, block: int) -> tuple[int, ...]:
+        """Seeds block ``block`` (1..``NEW_BLOCKS``): the N seeds after ``block`` blocks of N."""
+        if not 1 <= block <= NEW_BLOCKS or not self.seeds:
+            raise ValueError(f"{self.key}: new seeds come in blocks 1 to {NEW_BLOCKS}")
+        n = len(self.seeds)
+        return tuple(range(block * n, (block + 1) * n))
 
     @property
     def lesson(self) -> str:

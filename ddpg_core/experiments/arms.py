@@ -13,11 +13,11 @@ learner presses "Run the experiment") only waits for them and reports their prog
 
 from __future__ import annotations
 
+import math
 import statistics
 import threading
 import time
 from collections.abc import Callable, Sequence
-from concurrent import futures
 from concurrent.futures import Future
 from dataclasses import dataclass, field
 from functools import partial
@@ -28,7 +28,8 @@ from ddpg_core.batched import MAX_BATCH, AgentRun, BatchedDDPG, stacks
 from ddpg_core.config import ConfigError
 from ddpg_core.evaluation import first_solved, solve_threshold
 from ddpg_core.experiments import Progress
-from ddpg_core.serve.pool import RemoteRun, default_pool
+from ddpg_core.serve.pool import RemoteRun, Sync, default_pool, follow
+from ddpg_core.stats import iqm_estimate
 from ddpg_core.trainer import Trainer
 
 POLL_S = 0.25  # how often the caller asks the workers how far the runs are (at most)
@@ -56,6 +57,18 @@ class SeedRun:
     best_return: float
     diverged: bool
     last_eval: dict = field(default_factory=dict)  # the History's last evaluation row
+    returns: tuple[tuple[int, float], ...] = ()  # (step, mean greedy return) per evaluation
+
+    def held(self, line: float) -> tuple[int, int]:
+        """Of the evaluations after its first solved one, how many stayed at or above
+        ``line``, of how many: (0, 0) if it never solved or nothing came after. A run that
+        stopped at its solve has nothing after it: only a fixed budget shows what follows.
+        A run that diverged after solving counts its divergence as one more evaluation
+        that did not stay solved (it has none after it)."""
+        if self.solved_step is None:
+            return 0, 0
+        after = [r for step, r in self.returns if step > self.solved_step]
+        return sum(r >= line for r in after), len(after) + self.diverged
 
 
 #: Every (arm, seed) run this process has trained, by everything that decides its numbers
@@ -311,31 +324,33 @@ def _config(arm: Arm) -> Any:
 
 def _wait(flights: list[_Flight], wanted: list[tuple], steps: int,
           progress: Callable[[int, str], None]) -> None:  # fmt: skip
-    """Sync every job until each has finished (its SeedRuns into ``_TRAINED``), reporting
-    the env steps done of the ``wanted`` runs, and the runs training now, every ``POLL_S``
-    or as soon as a job stops."""
-    while True:
-        stopped = [f for f in flights if f.stopped.done()]  # before the syncs: final answers
-        states = [(flight, flight.run.call("sync", None, True)) for flight in flights]
-        failed = [state["error"] for _, state in states if state["error"]]
-        if failed:  # the worker's "Training stopped: <why>"
-            raise RuntimeError(failed[0].removeprefix("Training stopped: "))
-        counts: dict[tuple, int] = {}
-        for flight, state in states:
-            snap = state["snap"]
-            if snap["results"] is not None:
-                _TRAINED.update(zip(flight.keys, snap["results"], strict=True))
-            counts.update(zip(flight.keys, snap["steps"], strict=True))
-        running = [f for f, s in states if s["snap"]["results"] is None]
-        if not running:
-            return
+    """Follow every job to its end (its SeedRuns into ``_TRAINED``), reporting the env steps
+    done of the ``wanted`` runs, and the runs training now, every ``POLL_S`` or as soon as
+    a job stops."""
+
+    def report(states: list[Sync]) -> None:
+        counts = _take(flights, states)
         done = sum(steps if key in _TRAINED else counts.get(key, 0) for key in wanted)
-        now = [f.name for f, s in states if s["position"] == 0 and f in running]
+        running = [
+            (f, s) for f, s in zip(flights, states, strict=True) if s.snap["results"] is None
+        ]
+        now = [flight.name for flight, state in running if state.position == 0]
         training = f"Training {'; '.join(now)}" if now else "Waiting for a free core"
         progress(done, f"{training} ({len(flights) - len(running)} of {len(flights)} jobs done)")
-        if any(f in stopped for f in running):  # stopped before its sync, yet no results
-            raise RuntimeError("a run stopped without its results; run the experiment again")
-        futures.wait([f.stopped for f in running], POLL_S, futures.FIRST_COMPLETED)
+
+    _take(flights, follow([f.run for f in flights], [f.stopped for f in flights], report, POLL_S))
+    if any(key not in _TRAINED for key in wanted):  # a job stopped, yet gave no results
+        raise RuntimeError("a run stopped without its results; run the experiment again")
+
+
+def _take(flights: list[_Flight], states: list[Sync]) -> dict[tuple, int]:
+    """The results of the jobs that have finished, into ``_TRAINED``; every run's env steps."""
+    counts: dict[tuple, int] = {}
+    for flight, state in zip(flights, states, strict=True):
+        if state.snap["results"] is not None:
+            _TRAINED.update(zip(flight.keys, state.snap["results"], strict=True))
+        counts.update(zip(flight.keys, state.snap["steps"], strict=True))
+    return counts
 
 
 def _names(members: list[Member]) -> str:
@@ -353,27 +368,67 @@ def _settings(arm: Arm) -> tuple:
 
 
 @dataclass(frozen=True)
-class Comparison:
-    """A lesson's default beside one change, on the same seeds: the runs, in words and rows."""
+class Sweep:
+    """A lesson's default beside one or more changes, on the same seeds, each run trained
+    for the whole budget (no stop at its first solve), so what follows a solve shows."""
 
-    base: list[SeedRun]
-    changed: list[SeedRun]
-    measured: str  # one sentence per arm (solved_sentence)
-    rows: tuple[dict, ...]  # one table row per arm (arm_row)
+    runs: dict[str, list[SeedRun]]  # by arm label, the default's first
+    measured: str  # one sentence per arm (stability_sentence)
+    rows: tuple[dict, ...]  # one table row per arm and seed (stability_rows)
 
 
-def compare(
-    default: Arm, change: Arm, seeds: Sequence[int], steps: int, progress: Progress
-) -> Comparison:
-    """Train ``default`` and ``change`` on ``seeds``, each run stopping once solved."""
-    runs = train_arms([default, change], seeds, steps, progress, stop_when_solved=True)
-    base, changed = runs[default.label], runs[change.label]
-    measured = (
-        f"{solved_sentence(default.label, base, steps)}  \n"
-        f"{solved_sentence(change.label, changed, steps)}"
-    )
-    return Comparison(base, changed, measured, (arm_row(default.label, base),
-                                                arm_row(change.label, changed)))  # fmt: skip
+def sweep(default: Arm, changes: Sequence[Arm], seeds: Sequence[int], steps: int,
+          progress: Progress) -> Sweep:  # fmt: skip
+    """Train ``default`` and every change on ``seeds`` for ``steps`` env steps each, and say
+    per arm how many seeds solved, whether they stayed solved, and where they ended."""
+    arms = (default, *changes)
+    runs = train_arms(arms, seeds, steps, progress)
+    line = solve_threshold(default.env_id)
+    measured = "  \n".join(stability_sentence(a.label, runs[a.label], steps, line) for a in arms)
+    rows = tuple(row for a in arms for row in stability_rows(a.label, runs[a.label], line))
+    return Sweep(runs, measured, rows)
+
+
+def stability_sentence(label: str, runs: Sequence[SeedRun], steps: int, line: float) -> str:
+    """'τ = 1: 2 of 10 seeds solved within 6,000 steps (at 4,500 and 5,500); of the
+    evaluations after each one's first solve, 3 of 4 stayed at or above −200; last
+    evaluation, IQM −612 [−800 to −400].' and the like (a run that diverged before its
+    first evaluation has no last return, and is left out of the IQM)."""
+    solved = sorted(r.solved_step for r in runs if r.solved_step is not None)
+    text = f"{label}: {len(solved)} of {len(runs)} seeds solved within {steps:,} steps"
+    if solved:
+        median = f"median {statistics.median(solved):,.0f}"
+        at = _and([f"{s:,}" for s in solved]) if len(solved) <= 3 else (
+            f"{solved[0]:,} to {solved[-1]:,}, {median}")  # fmt: skip
+        text += f" (at {at})"
+        held, after = (sum(x) for x in zip(*(r.held(line) for r in runs), strict=True))
+        if after:
+            text += (f"; of the evaluations after each one's first solve, {held} of {after} "
+                     f"stayed at or above {_num(line)}")  # fmt: skip
+    diverged = sum(r.diverged for r in runs)
+    if diverged:
+        text += f"; {diverged} diverged"
+    finals = [r.final_return for r in runs if not math.isnan(r.final_return)]
+    if not finals:
+        return f"{text}; no evaluation."
+    last = iqm_estimate(finals)
+    interval = f" [{_num(last.low)} to {_num(last.high)}]" if last.low is not None else ""
+    return f"{text}; last evaluation, IQM {_num(last.value)}{interval}."
+
+
+def stability_rows(label: str, runs: Sequence[SeedRun], line: float) -> list[dict]:
+    """One table row per seed: its first solve, how many evaluations after it stayed
+    solved, and its last return."""
+    rows = []
+    for r in runs:
+        held, after = r.held(line)
+        rows.append({
+            "variant": label, "seed": r.seed,
+            "first solved at": f"{r.solved_step:,}" if r.solved_step is not None else "—",
+            "stayed solved after it": f"{held} of {after}" if after else "—",
+            "last return": _num(r.final_return) + (" (diverged)" if r.diverged else ""),
+        })  # fmt: skip
+    return rows
 
 
 def _seed_run(seed: int, steps: int, evals: list[dict], solved: dict | None,
@@ -382,8 +437,9 @@ def _seed_run(seed: int, steps: int, evals: list[dict], solved: dict | None,
     what the seeded run measured)."""
     returns = [e["return_mean"] for e in evals] or [float("nan")]
     last = {k: v for k, v in evals[-1].items() if k != "wall_s"} if evals else {}
+    curve = tuple((e["step"], e["return_mean"]) for e in evals)
     return SeedRun(seed, steps, solved["step"] if solved else None, returns[-1], max(returns),
-                   diverged, last)  # fmt: skip
+                   diverged, last, curve)  # fmt: skip
 
 
 def outcome(base: Sequence[SeedRun], changed: Sequence[SeedRun], steps: int) -> int:

@@ -7,15 +7,17 @@ seeds 0-9. ``dqn.baird``: off-policy semi-gradient TD(0) on Baird's counterexamp
 leg of the deadly triad removed, runs on seeds 0-4 (``ddpg_core.tabular.linear``).
 
 The DQN ones each train the lesson's default DQN (replay buffer, target network copied
-every 500 steps) beside one stabiliser switched off, on seeds 0-2, evaluating every 500
-steps on 5 fixed starts; a run stops at its first solved evaluation (mean greedy return
->= -200).
+every 500 steps) beside one stabiliser switched off, on seeds 0-4, for the whole budget
+(no stop at the first solved evaluation, a mean greedy return >= -200, so a run that
+solves and loses it shows: ``arms.sweep``), evaluating every 500 steps on 5 fixed starts.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 from ddpg_core.experiments import Experiment, Progress, Result
-from ddpg_core.experiments.arms import Arm, compare, outcome
+from ddpg_core.experiments.arms import Arm, outcome, sweep
 from ddpg_core.tabular.linear import (
     BAIRD_BOUND,
     BAIRD_VARIANTS,
@@ -27,22 +29,24 @@ from ddpg_core.tabular.linear import (
     rms_error,
 )
 
-SEEDS = (0, 1, 2)
+SEEDS = tuple(range(5))  # single Trainers, not a batch: what a learner's wait allows
 STEPS = 7_000
 DEFAULT = Arm("DQN (replay and target network)", "dqn")
 
 
-def _compare(change: Arm, progress: Progress) -> tuple[int, str, tuple[dict, ...]]:
+def _compare(change: Arm, progress: Progress,
+             seeds: Sequence[int]) -> tuple[int, str, tuple[dict, ...]]:  # fmt: skip
     """Train the default and ``change``; the outcome index, the measured text, table rows."""
-    cmp = compare(DEFAULT, change, SEEDS, STEPS, progress)
-    return outcome(cmp.base, cmp.changed, STEPS), cmp.measured, cmp.rows
+    found = sweep(DEFAULT, (change,), seeds, STEPS, progress)
+    runs = found.runs
+    return outcome(runs[DEFAULT.label], runs[change.label], STEPS), found.measured, found.rows
 
 
 NO_TARGET = Arm("no target network (y from θ itself)", "dqn", dict(target_network=False))
 
 
-def run_no_target(progress: Progress) -> Result:
-    outcome, measured, rows = _compare(NO_TARGET, progress)
+def run_no_target(progress: Progress, seeds: Sequence[int] = SEEDS) -> Result:
+    outcome, measured, rows = _compare(NO_TARGET, progress, seeds)
     why = (
         "Without θ⁻ the target y = r + γ max Q(s′, a′ | θ) moves with every update. "
         "Neighbouring states s and s′ are similar, so an update that raises Q(s, a) also "
@@ -59,8 +63,8 @@ NO_REPLAY = Arm(
 )  # fmt: skip
 
 
-def run_no_replay(progress: Progress) -> Result:
-    outcome, measured, rows = _compare(NO_REPLAY, progress)
+def run_no_replay(progress: Progress, seeds: Sequence[int] = SEEDS) -> Result:
+    outcome, measured, rows = _compare(NO_REPLAY, progress, seeds)
     why = (
         "Without replay each update learns from one transition, the one just seen, and then "
         "forgets it: 64 times fewer samples per update than a minibatch, each used once. "
@@ -74,8 +78,8 @@ def run_no_replay(progress: Progress) -> Result:
 
 def _settings(change: str) -> str:
     return (
-        f"the lesson's default DQN beside {change}, seeds {SEEDS[0]}–{SEEDS[-1]}, up to "
-        f"{STEPS:,} steps each (a run stops once solved: a mean greedy return of −200 or "
+        f"the lesson's default DQN beside {change}, seeds {SEEDS[0]}–{SEEDS[-1]}, "
+        f"{STEPS:,} steps each (no stop at the first solve: a mean greedy return of −200 or "
         "better on 5 fixed starts, evaluated every 500 steps)"
     )
 
@@ -221,7 +225,8 @@ EXPERIMENTS: tuple[Experiment, ...] = (
         settings=_settings("the same DQN without its target network"),
         run=run_no_target,
         expected=2,
-        seconds=25,
+        seconds=30,
+        seeds=SEEDS,
     ),
     Experiment(
         key="dqn.no_replay",
@@ -235,6 +240,7 @@ EXPERIMENTS: tuple[Experiment, ...] = (
         settings=_settings("the same DQN without replay (a batch of one, learning from step 1)"),
         run=run_no_replay,
         expected=2,
-        seconds=25,
+        seconds=30,
+        seeds=SEEDS,
     ),
 )

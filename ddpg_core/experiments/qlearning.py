@@ -138,6 +138,7 @@ def run_alpha_one(progress: Progress) -> Result:
 CLIFF_RUNS, CLIFF_EPISODES = 10, 500
 SUPERSCRIPTS = str.maketrans("0123456789", "⁰¹²³⁴⁵⁶⁷⁸⁹")
 CLIFF_CONFIG = ControlConfig(alpha=0.5, epsilon=0.1, gamma=1.0, runs=CLIFF_RUNS, max_steps=500)
+CLIFF_SEEDS = tuple(range(CLIFF_RUNS))
 
 
 def _paths(learner: TDControl) -> dict[str, int]:
@@ -155,8 +156,11 @@ def _n1(x: float) -> str:
     return f"{x:.1f}".replace("-", "−")
 
 
-def run_cliff(progress: Progress) -> Result:
-    learners = side_by_side(cliff_world(), CLIFF_CONFIG, seed=0)
+def run_cliff(progress: Progress, seeds: Sequence[int] = CLIFF_SEEDS) -> Result:
+    """Both learners on ``seeds`` (CLIFF_RUNS consecutive ones: run k on seed seeds[0] + k)."""
+    if list(seeds) != list(range(seeds[0], seeds[0] + CLIFF_RUNS)):
+        raise ValueError(f"q.cliff runs on {CLIFF_RUNS} consecutive seeds; got {seeds}")
+    learners = side_by_side(cliff_world(), CLIFF_CONFIG, seed=seeds[0])
     for i, learner in enumerate(learners.values()):
         progress(i / len(learners), f"{learner.name}: {CLIFF_EPISODES} episodes")
         if learner.run(CLIFF_EPISODES) < CLIFF_EPISODES:
@@ -232,6 +236,7 @@ EXPERIMENTS: tuple[Experiment, ...] = (
         run=run_cliff,
         expected=1,
         seconds=2,
+        seeds=CLIFF_SEEDS,
     ),
     Experiment(
         key="q.gamma",

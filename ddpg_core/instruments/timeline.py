@@ -8,7 +8,7 @@ episode from the first evaluation start. At most
 (large networks): when one more would not fit, every other one goes, so the kept
 snapshots stay evenly spaced (every ``every``-th evaluation) as training goes on, plus the
 newest. ``nbytes`` says what they take (in the trainer's process, and as much again in the
-page's replica).
+page's view).
 """
 
 from __future__ import annotations

@@ -1,24 +1,24 @@
-"""One live run: a job in a worker process (``ddpg_core.serve.pool``) and its replica here.
+"""One live run: a job in a worker process (``ddpg_core.serve.pool``) and the page's view of it.
 
 ::
 
     run = LiveRun(config, owner=session_id)
-    run.rebuild(build)                  # the replica, build(config), here; no worker yet
+    run.rebuild(build)                  # the page's view of build(config); no worker yet
     run.start(connected)                # Train: the job is built in a worker, and trains
-    with run.turn() as trainer:         # the page's turn: the replica, brought up to date
-        draw(trainer)
+    with run.turn() as view:            # the page's turn: the view, brought up to date
+        draw(view)
     run.set_config(config)              # live knobs: the next chunk trains with them
     run.step(200); run.pause(); run.reset(build)
 
 ``build`` must pickle (``functools.partial(Trainer, ...)``): the worker calls it. The page
-draws from the replica (``ddpg_core.serve.snapshot``), so drawing never waits for training and
-training never waits for a drawing. Until the first Train or Step the replica is all
-there is (a fresh replica is what the worker would build, step 0); so a learner who only
-reads a page holds no worker's memory. The worker passes over a run whose page has not
-synced for ``pool.ORPHAN_S`` seconds, and ``position`` says how many runs are ahead of
-this one for its worker's core (0: training now; None: not training). When anything
-fails (the class server is full, the worker ended or stopped answering), ``error`` says
-why and the run pauses. Nothing here imports Streamlit.
+draws from its view (``snapshot.TrainerView``, ``compare.ComparisonView``), so drawing never
+waits for training and training never waits for a drawing. Until the first Train or Step the
+view is all there is (a fresh view is what the worker would build, step 0); so a learner who
+only reads a page holds no worker's memory. The worker passes over a run whose page has not
+synced for ``pool.ORPHAN_S`` seconds, and ``position`` says how many runs are ahead of this
+one for its worker's core (0: training now; None: not training). When anything fails (the
+class server is full, the worker ended or stopped answering), ``error`` says why and the run
+pauses. Nothing here imports Streamlit.
 """
 
 from __future__ import annotations
@@ -35,6 +35,7 @@ from typing import Any, NamedTuple
 from ddpg_core.checkpoint import checkpoint_bytes
 from ddpg_core.serve import snapshot
 from ddpg_core.serve.pool import Build, RemoteRun, SnapshotFn, WorkerGoneError, default_pool
+from ddpg_core.serve.snapshot import TrainerView
 from ddpg_core.trainer import Trainer
 
 _LOG = logging.getLogger(__name__)
@@ -47,11 +48,13 @@ Connected = Callable[[], bool]
 
 
 class Mirror(NamedTuple):
-    """How a page keeps its replica of a job: what it holds (``mark``), how a delta is
-    applied (``apply``), the worker's side (``remote``, picklable), the job's recipe made
-    from the replica's (``job``), and how the replica takes live knobs before the job
-    exists (``reconfigure``; None: any change of config is a new run)."""
+    """How a page keeps its view of one kind of job: how the view is made from the page's
+    recipe and config (``view``), what it holds (``mark``), how a delta is applied
+    (``apply``), the worker's side (``remote``, picklable), the job's recipe made from the
+    page's (``job``), and how the view takes live knobs before the job exists
+    (``reconfigure``; None: any change of config is a new run)."""
 
+    view: Callable[[Build, Any], Any]
     mark: Callable[[Any], Any]
     apply: Callable[[Any, Any], None]
     remote: SnapshotFn
@@ -59,8 +62,12 @@ class Mirror(NamedTuple):
     reconfigure: Callable[[Any, Any], None] | None = None
 
 
-TRAINER = Mirror(snapshot.mark, snapshot.apply, snapshot.job_snapshot, snapshot.job,
-                 Trainer.configure)  # fmt: skip
+def _trainer_view(build: Build, config: Any) -> TrainerView:
+    return TrainerView(build(config))
+
+
+TRAINER = Mirror(_trainer_view, snapshot.mark, snapshot.apply, snapshot.job_snapshot,
+                 snapshot.job, TrainerView.configure)  # fmt: skip
 
 
 def _always() -> bool:
@@ -85,8 +92,8 @@ class LiveRun:
     """One page's trainer (or other job) in one browser session, trained in a worker.
 
     ``config`` and ``settings`` are what the trainer was built from; ``running``,
-    ``error``, ``position``, ``sharing`` and ``trainer`` (the replica) are as of the last
-    sync. ``owner`` (the browser session) counts against the pool's caps.
+    ``error``, ``position``, ``sharing`` and ``view`` (what the page draws) are as of the
+    last sync. ``owner`` (the browser session) counts against the pool's caps.
     """
 
     def __init__(
@@ -99,25 +106,26 @@ class LiveRun:
         self.error = ""  # why the last build, chunk or drawing failed
         self.position: int | None = None
         self.sharing = 0  # runs taking turns on this run's worker (itself included)
-        self._trainer: Trainer | None = None
+        self._view: Any = None
         self._build: Build | None = None  # the job's recipe, for its first Train or Step
         self._remote: RemoteRun | None = None
         self._gone = False  # its worker ended: Reset builds a new run
         self._connected: Connected = _always
         self._synced_at = 0.0
-        self._lock = threading.RLock()  # the replica: one drawing or sync at a time
+        self._lock = threading.RLock()  # the view: one drawing or sync at a time
         _RUNS.add(self)
         default_pool().start()  # its worker is ready by the first Train (a fresh one imports)
 
     @property
-    def trainer(self) -> Trainer | None:
-        return self._trainer
+    def view(self) -> Any:
+        """The page's view of the job (None after a failed build)."""
+        return self._view
 
     @property
     def alive(self) -> bool:
         """Whether the run can train (False after a failed build or a worker that ended:
         Reset builds a new one)."""
-        return self._trainer is not None and not self._gone
+        return self._view is not None and not self._gone
 
     @property
     def in_worker(self) -> bool:
@@ -126,35 +134,34 @@ class LiveRun:
 
     # ------------------------------------------------------------ the page's side
     @contextlib.contextmanager
-    def turn(self) -> Iterator[Trainer | None]:
-        """The replica, brought up to date, held for the page while it draws."""
+    def turn(self) -> Iterator[Any]:
+        """The view, brought up to date, held for the page while it draws."""
         with self._lock:
             if time.monotonic() - self._synced_at >= SYNC_S:
                 self.sync()
-            yield self._trainer
+            yield self._view
 
     def sync(self) -> None:
-        """Bring the replica, ``running``, ``error`` and ``position`` up to the worker's."""
+        """Bring the view, ``running``, ``error`` and ``position`` up to the worker's."""
         with self._lock:
-            if self._remote is None or self._trainer is None:
+            if self._remote is None or self._view is None:
                 return
             watched = bool(self._connected())
-            since = self.mirror.mark(self._trainer)
-            state = self._call("Training stopped", "sync", since, watched)
+            since = self.mirror.mark(self._view)
+            state = self._call("Training stopped", RemoteRun.sync, since, watched)
             self._synced_at = time.monotonic()
             if state is None:
                 return
-            self.mirror.apply(self._trainer, state["snap"])
-            self.running, self.position = state["running"], state["position"]
-            self.sharing = state["sharing"]
-            self.error = state["error"] or self.error
+            self.mirror.apply(self._view, state.snap)
+            self.running, self.position, self.sharing = state.running, state.position, state.sharing
+            self.error = state.error or self.error
 
     def start(self, connected: Connected = _always) -> None:
         """Train: the worker trains this run while its page keeps syncing."""
         self._connected, self.error = connected, ""
         if self._opened("Could not start training"):
             self.running = True
-            self._call("Could not start training", "start")  # a failure pauses again
+            self._call("Could not start training", RemoteRun.start)  # a failure pauses again
 
     def drawn(self, connected: Connected = _always) -> None:
         """The page is drawing: whether its tab is connected goes with the next sync."""
@@ -163,7 +170,7 @@ class LiveRun:
     def pause(self) -> None:
         """The worker stops after its chunk; nothing is lost."""
         self.running = False
-        self._call("Could not pause", "pause")
+        self._call("Could not pause", RemoteRun.pause)
         self.sync()
 
     def step(self, steps: int) -> None:
@@ -171,7 +178,7 @@ class LiveRun:
         self.error = ""
         if not self._opened("Could not train"):
             return
-        self._call("Could not train", "apply", snapshot.set_steps, steps)
+        self._call("Could not train", RemoteRun.apply, snapshot.set_steps, steps)
         if self.error or self._remote is None:
             return
         stopped = self.guard("Could not train", self._remote.start_and_wait)
@@ -189,8 +196,9 @@ class LiveRun:
         self.sync()
 
     def rebuild(self, build: Build) -> None:
-        """A fresh replica from ``build(self.config)``, paused; the old run is dropped."""
-        self._replace(build, lambda: build(self.config), "Could not build the agent")
+        """A fresh view of ``build(self.config)``, paused; the old run is dropped."""
+        view = partial(self.mirror.view, build, self.config)
+        self._replace(build, view, "Could not build the agent")
 
     def reset(self, build: Build) -> None:
         """Pause and start again from a fresh trainer."""
@@ -198,51 +206,52 @@ class LiveRun:
 
     def replace(self, build: Build, trainer: Trainer) -> None:
         """Put the trainer ``build(config)`` in the old one's place, paused; ``trainer`` is
-        the same trainer built here (a loaded checkpoint), which becomes the replica."""
-        self._replace(build, lambda: trainer, "Could not load the agent")
+        the same trainer built here (a loaded checkpoint), which the page's view is made of."""
+        self._replace(build, partial(TrainerView, trainer), "Could not load the agent")
 
     def set_config(self, config: Any) -> None:
         """Hand live knobs to the job in one message: its next chunk trains with them. The
-        replica takes them at once, so the redraw that follows shows them without waiting
+        view takes them at once, so the redraw that follows shows them without waiting
         for a sync (the worker's syncs report the knobs it will train with). Before the
         first Train there is no job yet: it is built with them."""
         if config == self.config:
             return
         if self._remote is not None:
-            taken = self._call("Could not apply that setting", "apply", snapshot.configure, config)
+            taken = self._call("Could not apply that setting", RemoteRun.apply, snapshot.configure,
+                               config)  # fmt: skip
             if not taken:  # refused (the message is in ``error``): the run keeps its knobs
                 return
             self._synced_at = time.monotonic()  # answered just now: this redraw needs no sync
         self.config = config
         with self._lock:
-            if self._trainer is not None and self.mirror.reconfigure is not None:
-                self.mirror.reconfigure(self._trainer, config)
+            if self._view is not None and self.mirror.reconfigure is not None:
+                self.mirror.reconfigure(self._view, config)
 
     def apply(self, what: str, fn: Callable[..., Any], *args: Any) -> Any:
         """``fn(trainer, *args)`` in the worker (``fn`` pickles: a module-level function);
         then a sync. On failure, ``what`` and why in ``error``, and None."""
         if not self._opened(what):
             return None
-        value = self._call(what, "apply", snapshot.on_trainer, fn, *args)
+        value = self._call(what, RemoteRun.apply, snapshot.on_trainer, fn, *args)
         self.sync()
         return value
 
     def checkpoint_bytes(self) -> bytes:
         """The trainer's checkpoint file: from its worker (optimiser state included), or,
-        once that worker has gone or before there was one, from the page's replica (its
+        once that worker has gone or before there was one, from the page's view (its
         networks as last drawn, with a fresh optimiser)."""
         remote = self._remote
         if remote is not None:
             with contextlib.suppress(WorkerGoneError, TimeoutError):
-                return remote.call("apply", snapshot.checkpoint_file)
+                return remote.apply(snapshot.checkpoint_file)
         with self._lock:
-            return checkpoint_bytes(self._trainer) if self._trainer is not None else b""
+            return checkpoint_bytes(self._view) if self._view is not None else b""
 
     def guard(self, what: str, action: Callable[[], Any]) -> Any:
         """``action()``; on any exception keep its message in ``error``, pause, return None."""
         try:
             return action()
-        except WorkerGoneError as gone:  # the replica stays on the page; Reset builds anew
+        except WorkerGoneError as gone:  # the view stays on the page; Reset builds anew
             self._lost(gone)
         except Exception as err:  # the page boundary: a learner sees a message, not a traceback
             _LOG.exception("%s", what)
@@ -250,12 +259,13 @@ class LiveRun:
         return None
 
     # ------------------------------------------------------------------ helpers
-    def _call(self, what: str, op: str, *args: Any) -> Any:
-        """``op`` in the worker; on failure, the message in ``error``, paused, None."""
+    def _call(self, what: str, message: Callable[..., Any], *args: Any) -> Any:
+        """``message(remote, *args)``, one of ``RemoteRun``'s; on failure, the message in
+        ``error``, paused, None."""
         if self._remote is None:
             return None
         try:
-            return self._remote.call(op, *args)
+            return message(self._remote, *args)
         except WorkerGoneError as gone:
             self._lost(gone)
         except Exception as err:  # the page boundary: a learner sees a message, not a traceback
@@ -281,12 +291,12 @@ class LiveRun:
                     self._synced_at = time.monotonic()
             return self._remote is not None
 
-    def _replace(self, build: Build, replica: Callable[[], Trainer], what: str) -> None:
+    def _replace(self, build: Build, view: Callable[[], Any], what: str) -> None:
         with self._lock:
             self._close()
             self.running, self.error, self.position, self._gone = False, "", None, False
             self._build = build
-            self._trainer = self.guard(what, replica)
+            self._view = self.guard(what, view)
 
     def _close(self) -> None:
         if self._remote is not None:

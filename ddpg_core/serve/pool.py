@@ -2,20 +2,21 @@
 
 The web server's process only draws. Each live run's *job* (a live trainer, a Compare
 lesson's comparison, a guided experiment's run, a planner's episodes) lives in one worker
-process; the page keeps a replica of what it draws and talks to the job by messages over
+process; the page keeps a view of what it draws and talks to the job by messages over
 the worker's pipe::
 
     run = default_pool().open(build, config, snapshot_fn, owner=session_id)
-    run.call("start")                          # train it, chunk after chunk, in turns
+    run.start()                                # train it, chunk after chunk, in turns
     stopped = run.start_and_wait()             # ... a future, resolved once it has stopped
-    run.call("pause")                          # stop after this chunk; then job.pause()
-    state = run.call("sync", since, True)      # {snap, running, error, position, sharing}
-    value = run.call("apply", fn, *args)       # fn(job, *args) in the worker (fn pickles)
+    run.pause()                                # stop after this chunk; then job.pause()
+    state = run.sync(since)                    # a Sync: snap, running, error, position...
+    value = run.apply(fn, *args)               # fn(job, *args) in the worker (fn pickles)
+    states = follow([run], [stopped], report)  # sync until each has stopped (no polling)
     run.close()
 
 ``build(config)``, called in the worker, makes the job, and must pickle
 (``functools.partial`` of a module-level function does); ``snapshot_fn(job, since)``
-says what changed since the page's replica was brought up to date. A **job** offers
+says what changed since the page's view was brought up to date. A **job** offers
 (``Job``) ``run(budget_s)``, which works for about ``budget_s`` seconds, checking its
 deadline after each environment step, and returns the steps it did (0: nothing left to
 do, and the pool stops it), and ``pause()``, for what it does when its page pauses it.
@@ -65,12 +66,13 @@ import sys
 import threading
 import time
 from collections import Counter
-from collections.abc import Callable, Hashable
+from collections.abc import Callable, Hashable, Sequence
+from concurrent import futures
 from concurrent.futures import Future
 from dataclasses import dataclass, field
 from multiprocessing.connection import Connection
 from pathlib import Path
-from typing import Any, Protocol
+from typing import Any, NamedTuple, Protocol
 
 _LOG = logging.getLogger(__name__)
 CHUNK_S = 0.02  # one chunk of training; the worker answers its pipe between chunks
@@ -114,6 +116,19 @@ class Job(Protocol):
 
 Build = Callable[[Any], Job]
 SnapshotFn = Callable[[Any, Any], Any]
+
+
+class Sync(NamedTuple):
+    """A job as one sync found it: ``snapshot_fn(job, since)`` (``snap``); whether it is
+    training (``running``); why it stopped, if it failed (``error``, "Training stopped:
+    ..."); the runs ahead of it for its worker's core (``position``; 0: training now, None:
+    not training); the runs taking turns on its worker, itself included (``sharing``)."""
+
+    snap: Any
+    running: bool
+    error: str
+    position: int | None
+    sharing: int
 
 
 class WorkerGoneError(RuntimeError):
@@ -164,14 +179,32 @@ class RemoteRun:
         self.pool, self.worker, self.run_id, self.owner = pool, worker, run_id, owner
         self.closed = False
 
-    def call(self, op: str, *args: Any) -> Any:
-        """Do ``op`` in the worker and return its answer (``RemoteError``,
-        ``WorkerGoneError``, ``TimeoutError`` after ``CALL_TIMEOUT_S``)."""
-        return self.worker.call(self.run_id, op, *args).result(CALL_TIMEOUT_S)
+    # Each message is answered at once (``RemoteError`` with the worker's message,
+    # ``WorkerGoneError``, or ``TimeoutError`` after ``CALL_TIMEOUT_S``), but for
+    # ``start_and_wait``'s, whose future resolves once the job stops.
+    def start(self) -> None:
+        """Train the job, chunk after chunk in its worker's turns, until paused or done."""
+        self._call("start")
 
     def start_and_wait(self) -> Future:
         """Start the job; the future resolves once it stops (finished, paused, failed)."""
         return self.worker.call(self.run_id, "start", True, prompt=False)
+
+    def pause(self) -> None:
+        """Stop after the current chunk, then ``job.pause()``."""
+        self._call("pause")
+
+    def sync(self, since: Any = None, watched: bool = True) -> Sync:
+        """The job's state and ``snapshot_fn(job, since)``; ``watched``: its page is
+        looking (a run that no page watches for ``ORPHAN_S`` is passed over)."""
+        return self._call("sync", since, watched)
+
+    def apply(self, fn: Callable[..., Any], *args: Any) -> Any:
+        """``fn(job, *args)`` in the worker (``fn`` pickles: a module-level function)."""
+        return self._call("apply", fn, *args)
+
+    def _call(self, op: str, *args: Any) -> Any:
+        return self.worker.call(self.run_id, op, *args).result(CALL_TIMEOUT_S)
 
     def close(self) -> None:
         """Forget the job (without waiting for the worker); again does nothing."""
@@ -214,7 +247,7 @@ class Pool:
                 self._watchdog.start()
         run = RemoteRun(self, worker, next(self._ids), owner)
         try:
-            run.call("build", build, config, snapshot_fn)
+            run._call("build", build, config, snapshot_fn)
         except Exception:
             run.close()
             raise
@@ -299,28 +332,38 @@ class Pool:
                 _LOG.exception("trainer pool watchdog")
 
 
+def follow(runs: Sequence[RemoteRun], stopped: Sequence[Future],
+           report: Callable[[list[Sync]], None], poll_s: float = 0.25) -> list[Sync]:  # fmt: skip
+    """Sync ``runs`` until each has stopped (``stopped``: their ``start_and_wait``
+    futures), and return their last states, each synced after its job had stopped.
+    Meanwhile ``report(states)`` after every round of syncs, a round each ``poll_s`` and as
+    soon as a job stops (the syncs also keep the runs from being passed over as orphans).
+    ``RuntimeError`` with the worker's message if a job failed."""
+    while True:
+        done = [future.done() for future in stopped]  # before the syncs: final answers then
+        states = [run.sync() for run in runs]
+        failed = [state.error for state in states if state.error]
+        if failed:
+            raise RuntimeError(failed[0].removeprefix("Training stopped: "))
+        if all(done):
+            return states
+        report(states)
+        waiting = [future for future, d in zip(stopped, done, strict=True) if not d]
+        futures.wait(waiting, poll_s, futures.FIRST_COMPLETED)
+
+
 def complete(
     build: Build, config: Any, snapshot_fn: SnapshotFn,
     progress: Callable[[Any], None] | None = None, owner: Hashable = None,
     poll_s: float = 0.25,
 ) -> Any:  # fmt: skip
     """Run one job in the default pool to its end and return its last snapshot, calling
-    ``progress(snapshot)`` every ``poll_s`` meanwhile (those syncs keep it from being passed
-    over as an orphan). ``RuntimeError`` with the worker's message if it failed."""
+    ``progress(snapshot)`` every ``poll_s`` meanwhile (``follow``). ``RuntimeError`` with
+    the worker's message if it failed."""
     run = default_pool().open(build, config, snapshot_fn, owner)
     try:
-        stopped = run.start_and_wait()
-        while True:
-            try:
-                stopped.result(poll_s)
-                break
-            except TimeoutError:
-                state = run.call("sync", None, True)
-                if progress is not None:
-                    progress(state["snap"])
-            except RemoteError as err:
-                raise RuntimeError(str(err).removeprefix("Training stopped: ")) from None
-        return run.call("sync", None, True)["snap"]
+        report = (lambda states: progress(states[0].snap)) if progress else (lambda states: None)
+        return follow([run], [run.start_and_wait()], report, poll_s)[0].snap
     finally:
         run.close()
 
@@ -630,18 +673,16 @@ class _Server:
     def _do_apply(self, run_id: int, fn: Callable[..., Any], *args: Any) -> Any:
         return fn(self.runs[run_id].job, *args)
 
-    def _do_sync(self, run_id: int, since: Any, watched: bool) -> dict[str, Any]:
+    def _do_sync(self, run_id: int, since: Any, watched: bool) -> Sync:
         run = self.runs[run_id]
         if watched:
             run.seen = time.monotonic()
-        return {
-            "snap": run.snapshot_fn(run.job, since),
-            "running": run.running,
-            "error": run.error,
-            "position": self._position(run_id) if run.running else None,
-            "sharing": len(self._trainable()),  # runs taking turns on this worker now
-        }
+        position = self._position(run_id) if run.running else None
+        snap = run.snapshot_fn(run.job, since)
+        return Sync(snap, run.running, run.error, position, len(self._trainable()))
 
 
-if __name__ == "__main__":
-    serve(Connection(int(sys.argv[1])), float(sys.argv[2]))
+if __name__ == "__main__":  # run as the module itself, so its answers (a Sync) unpickle
+    from ddpg_core.serve import pool
+
+    pool.serve(Connection(int(sys.argv[1])), float(sys.argv[2]))

@@ -1,5 +1,5 @@
-"""A live Trainer as a worker's job, its progress as compact deltas, and the replica that
-draws them.
+"""A live Trainer as a worker's job, its progress as compact deltas, and the page's view
+that draws them.
 
 **The job.** In a worker process (``ddpg_core.serve.pool``) a page's Trainer is wrapped in a
 ``TrainerJob``, which holds what the buttons mean: Train trains until ``max_steps`` (the
@@ -11,20 +11,22 @@ function: ``set_steps``, ``configure``, ``checkpoint_file``, and ``on_trainer(fn
 any ``fn(trainer, ...)`` of the instruments. ``job(build)`` turns a Trainer recipe into
 the job's recipe.
 
-**The deltas.** The page keeps a *replica*: a Trainer built by the same recipe that never
-trains. Each redraw asks for what changed since the replica's ``mark`` and applies it::
+**The view and its deltas.** The page draws a ``TrainerView``: what it reads of the
+trainer and nothing more (the History, the counters, the config, the agent's networks, one
+env for scenes, the instruments it registered). Each redraw asks for what changed since
+the view's ``mark`` and applies it::
 
-    snap = job_snapshot(job, mark(replica))    # in the training process
-    apply(replica, snap)                       # in the page's process
+    snap = job_snapshot(job, mark(view))    # in the training process
+    apply(view, snap)                       # in the page's process
 
 A snapshot holds the new tail of the History (episodes, evaluations, metric rows) and of
-the noise trace,
-the counters, the current observation and physical state, the last episode's states, and
-the agent's weights without optimiser state (only when it learned since the mark), and
-the latest traced update (the trainer's ``UpdateTracer``) when it is new, and the timeline's new
-snapshots with the steps it keeps (the trainer's ``Timeline``). The
-replica then reads as the trainer does: same History, same counters, same network outputs.
-The replay buffer, the optimisers and the random generators stay with the trainer.
+the noise trace, the counters, the current observation and physical state, the last
+episode's states, and the agent's weights without optimiser state (only when it learned
+since the mark), and the latest traced update (the trainer's ``UpdateTracer``) when it is
+new, and the timeline's new snapshots with the steps it keeps (the trainer's
+``Timeline``). The view then reads as the trainer does: same History, same counters,
+same network outputs. The replay buffer, the evaluation envs, the optimisers' state and
+the random generators stay with the trainer.
 """
 
 from __future__ import annotations
@@ -40,11 +42,34 @@ from ddpg_core.checkpoint import checkpoint_bytes
 from ddpg_core.envs import physical_state, set_physical_state
 from ddpg_core.instruments.timeline import Timeline
 from ddpg_core.instruments.update import UpdateTracer, can_trace, last_update
-from ddpg_core.trainer import Trainer
+from ddpg_core.trainer import RunState, Trainer
 
 Mark = dict[str, Any]
 Snapshot = dict[str, Any]
 MAX_STEPS = 1_000_000  # env steps one live agent trains on the class server, at most
+
+
+class TrainerView(RunState):
+    """A page's view of a live trainer, made from the Trainer that the job's recipe builds
+    (so a fresh view is the worker's run at step 0, to the weight): it keeps what the page
+    reads, and the rest (the replay buffer, the evaluation envs, the generators) is left to
+    be collected. A fresh one holds a seventh to a sixteenth of a fresh Trainer's memory
+    on the lessons with replay (``bench/page_views.py``; BENCHMARKS.md, "Page views")."""
+
+    def __init__(self, trainer: Trainer) -> None:
+        self.algo, self.env_id, self.seed = trainer.algo, trainer.env_id, trainer.seed
+        self.config = trainer.config  # the agent's; a knob still pending is applied below
+        self.eval_every, self.eval_episodes = trainer.eval_every, trainer.eval_episodes
+        self.log_every, self.callback_kinds = trainer.log_every, trainer.callback_kinds
+        self.agent, self.env, self.history = trainer.agent, trainer.env, trainer.history
+        self.callbacks = trainer.callbacks
+        self.steps, self.updates, self.wall_s = trainer.steps, trainer.updates, trainer.wall_s
+        self.obs, self.ep_return, self.ep_len = trainer.obs, trainer.ep_return, trainer.ep_len
+        self.configure(trainer.next_config)
+
+    def elapsed_s(self) -> float:
+        """Seconds the trainer had trained at the last sync."""
+        return self.wall_s
 
 
 class TrainerJob:
@@ -119,14 +144,14 @@ def job_snapshot(job: TrainerJob, since: Mark) -> Snapshot:
     return snapshot(job.trainer, since)
 
 
-def _noise(trainer: Trainer) -> Sequence[tuple[int, float]]:
+def _noise(trainer: RunState) -> Sequence[tuple[int, float]]:
     """The points of the trainer's noise trace (none if its page keeps none)."""
     trace = trainer.callback(NoiseTrace)
     return trace.points if trace else ()
 
 
-def mark(trainer: Trainer) -> Mark:
-    """What a replica already holds: lengths of the History's lists, steps and updates."""
+def mark(trainer: RunState) -> Mark:
+    """What a view already holds: lengths of the History's lists, steps and updates."""
     history = trainer.history
     return {
         "episodes": len(history.episodes),
@@ -141,7 +166,7 @@ def mark(trainer: Trainer) -> Mark:
 
 
 def snapshot(trainer: Trainer, since: Mark) -> Snapshot:
-    """What changed in ``trainer`` since ``since`` (a replica's ``mark``)."""
+    """What changed in ``trainer`` since ``since`` (a view's ``mark``)."""
     history = trainer.history
     snap: Snapshot = {
         "steps": trainer.steps,
@@ -177,30 +202,30 @@ def snapshot(trainer: Trainer, since: Mark) -> Snapshot:
     return snap
 
 
-def apply(replica: Trainer, snap: Snapshot) -> None:
-    """Bring ``replica`` (built as the trainer was) up to the trainer's ``snapshot``."""
-    replica.configure(snap["config"])
-    history = replica.history
+def apply(view: TrainerView, snap: Snapshot) -> None:
+    """Bring a page's view of the trainer up to the trainer's ``snapshot``."""
+    view.configure(snap["config"])
+    history = view.history
     history.episodes.extend(snap["episodes"])
     history.evals.extend(snap["evals"])
     for key, values in snap["metrics"].items():
         history.metrics.setdefault(key, []).extend(values)
     if snap["noise"]:
-        replica.callback(NoiseTrace).points.extend(snap["noise"])
+        view.callback(NoiseTrace).points.extend(snap["noise"])
     history.status, history.reason = snap["status"], snap["reason"]
-    replica.steps, replica.updates, replica.wall_s = snap["steps"], snap["updates"], snap["wall_s"]
+    view.steps, view.updates, view.wall_s = snap["steps"], snap["updates"], snap["wall_s"]
     if "obs" in snap:
-        replica.obs = snap["obs"]
-        replica.ep_return, replica.ep_len = snap["episode"]
-        set_physical_state(replica.env, np.asarray(snap["physical"]))
+        view.obs = snap["obs"]
+        view.ep_return, view.ep_len = snap["episode"]
+        set_physical_state(view.env, np.asarray(snap["physical"]))
     if "last_episode_states" in snap:
-        replica.callback(StateRecorder).last_episode_states = snap["last_episode_states"]
+        view.callback(StateRecorder).last_episode_states = snap["last_episode_states"]
     if "agent" in snap:
-        replica.agent.load_drawing_state(snap["agent"])
+        view.agent.load_drawing_state(snap["agent"])
     if "last_update" in snap:
-        replica.callback(UpdateTracer).last = snap["last_update"]
+        view.callback(UpdateTracer).last = snap["last_update"]
     if "timeline" in snap:
-        timeline = replica.callback(Timeline)
+        timeline = view.callback(Timeline)
         steps, timeline.every, new = snap["timeline"]
         by_step = {s.step: s for s in [*timeline.snapshots, *new]}
         timeline.snapshots = [by_step[step] for step in steps]

@@ -39,6 +39,7 @@ from ddpg_core.checkpoint import (
 )
 from ddpg_core.config import ConfigError, from_dict, structural_changes
 from ddpg_core.serve.live_run import LiveRun
+from ddpg_core.serve.snapshot import TrainerView
 from ddpg_core.trainer import Trainer
 from ddpg_core.ui.live import live_run
 from ddpg_core.ui.markup import plain
@@ -60,9 +61,9 @@ class Notice:
 
     level: str  # "success" or "error"
     text: str
-    trainer: weakref.ref[Trainer] | None  # None: the page had no trainer
+    trainer: weakref.ref[TrainerView] | None  # None: the page had no trainer
 
-    def applies_to(self, trainer: Trainer | None) -> bool:
+    def applies_to(self, trainer: TrainerView | None) -> bool:
         return (self.trainer() if self.trainer else None) is trainer
 
 
@@ -79,7 +80,7 @@ def checkpoint_panel(key: str) -> None:
 
 # ----------------------------------------------------------------- download
 def _download(key: str, run: LiveRun | None) -> None:
-    trainer = run.trainer if run else None
+    trainer = run.view if run else None
     blocked = _why_no_download(run)
     steps = f"{trainer.steps:,} steps trained here" if trainer else "none yet"
     st.download_button(
@@ -103,16 +104,16 @@ def _download(key: str, run: LiveRun | None) -> None:
 
 
 def _why_no_download(run: LiveRun | None) -> str:
-    if run is None or run.trainer is None:
+    if run is None or run.view is None:
         return "There is no agent to save yet."
-    if run.trainer.diverged:
+    if run.view.diverged:
         return "This agent diverged (its numbers blew up): reset and train it again to save one."
     if run.running:
         return "Pause training to download: the file is a snapshot of a paused agent."
     return ""
 
 
-def _file_name(trainer: Trainer) -> str:
+def _file_name(trainer: TrainerView) -> str:
     env = trainer.env_id.replace("/", "-")
     return f"{trainer.algo.name}-{env}-step{trainer.steps}.pt"
 
@@ -133,7 +134,7 @@ def _upload(key: str, run: LiveRun | None) -> None:
         help="A file made by the download button here or by `python -m ddpg_core train --save`.",
     )
     notice: Notice | None = st.session_state.get(_notice_key(key))
-    if notice and run and notice.applies_to(run.trainer):
+    if notice and run and notice.applies_to(run.view):
         show = st.success if notice.level == "success" else st.error
         icon = ":material/check_circle:" if notice.level == "success" else None
         show(plain(notice.text, most=2_000), icon=icon)  # it quotes the file's own strings
@@ -151,7 +152,7 @@ def _on_upload(key: str) -> None:
 
 def _load_into(run: LiveRun, file: UploadedFile) -> Notice:
     """Replace ``run``'s trainer with the file's agent; say what happened either way."""
-    current = run.trainer
+    current = run.view
     if current is None:
         return Notice("error", "This page has no agent to replace: press Reset first.", None)
     try:
@@ -172,10 +173,12 @@ def _load_into(run: LiveRun, file: UploadedFile) -> Notice:
         _LOG.exception("loading %s", file.name)
         return Notice("error", f"{file.name} was not loaded: {err}", weakref.ref(current))
     run.replace(checkpoint_recipe(payload, **options), loaded)  # built again in a worker
-    return Notice("success", text, weakref.ref(loaded))
+    if run.view is None:  # the view could not be made: the run's error says why
+        return Notice("error", f"{file.name} was not loaded: {run.error}", None)
+    return Notice("success", text, weakref.ref(run.view))
 
 
-def _check_fits(payload: dict[str, Any], current: Trainer, page_config: Any) -> None:
+def _check_fits(payload: dict[str, Any], current: TrainerView, page_config: Any) -> None:
     """Raise CheckpointError, saying what to change, unless the page can run this agent."""
     algo, env_id = payload.get("algo"), payload.get("env_id")
     if algo != current.algo.name:

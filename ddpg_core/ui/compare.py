@@ -1,5 +1,5 @@
 """The Compare lesson's live comparison: every variant x seed trained together in a worker
-process (``compare.Comparison`` in ``ddpg_core.serve.pool``), drawn from the page's replica.
+process (``compare.Comparison`` in ``ddpg_core.serve.pool``), drawn from the page's view.
 
     spec = ComparisonSpec("Pendulum-v1", ("ddpg", "no-replay"), seeds=5, steps=6_000)
     live_comparison(spec, band="min–max", per_seed=False)
@@ -16,7 +16,7 @@ import json
 import streamlit as st
 
 from ddpg_core import compare, viz
-from ddpg_core.compare import Comparison, ComparisonSpec
+from ddpg_core.compare import Comparison, ComparisonSpec, ComparisonView
 from ddpg_core.evaluation import solve_threshold
 from ddpg_core.serve.live_run import LiveRun, Mirror
 from ddpg_core.serve.pool import Build
@@ -45,24 +45,28 @@ def _itself(build: Build) -> Build:
     return build  # a Comparison is its own job
 
 
+def _view(build: Build, spec: ComparisonSpec) -> ComparisonView:
+    return ComparisonView(spec)  # the data without the engines: nothing to build here
+
+
 KEY = "compare"
-COMPARISON = Mirror(compare.mark, compare.apply, compare.snapshot, _itself)
+COMPARISON = Mirror(_view, compare.mark, compare.apply, compare.snapshot, _itself)
 
 
-def live_comparison(spec: ComparisonSpec, band: str, per_seed: bool) -> Comparison | None:
-    """Buttons, progress, charts, table and download for ``spec``; returns the replica."""
+def live_comparison(spec: ComparisonSpec, band: str, per_seed: bool) -> ComparisonView | None:
+    """Buttons, progress, charts, table and download for ``spec``; returns the page's view."""
     run = _sync(spec)
     button_row(KEY, _buttons(run))
     ticking = run.running
     every = DRAW_S * server_pace() if ticking else None
     st.fragment(_progress, run_every=every)(ticking, band, per_seed)
-    return run.trainer
+    return run.view
 
 
 def _sync(spec: ComparisonSpec) -> LiveRun:
     run: LiveRun | None = st.session_state.get(f"live_comparison.{KEY}")
     if run is None or run.config != spec:
-        restarted = run is not None and run.trainer is not None and run.trainer.steps > 0
+        restarted = run is not None and run.view is not None and run.view.steps > 0
         if run is None:
             run = LiveRun(spec, mirror=COMPARISON, owner=session_owner())
             st.session_state[f"live_comparison.{KEY}"] = run
@@ -75,7 +79,7 @@ def _sync(spec: ComparisonSpec) -> LiveRun:
 
 
 def _buttons(run: LiveRun) -> tuple[Button, ...]:
-    done = run.trainer is None or run.trainer.finished or not run.alive
+    done = run.view is None or run.view.finished or not run.alive
     return (
         Button("Train", "train", "play_arrow", "Train every agent at once, redrawing as it goes.",
                run.start, (tab_connected(),), disabled=done or run.running, kind="primary"),
@@ -100,7 +104,7 @@ def _progress(ticking: bool, band: str, per_seed: bool) -> None:
         st.rerun()  # finished, paused or failed: a full rerun stops the timer, frees Train
 
 
-def _draw(comparison: Comparison, band: str, per_seed: bool) -> None:
+def _draw(comparison: ComparisonView, band: str, per_seed: bool) -> None:
     spec, result = comparison.spec, comparison.result()
     agents = len(spec.variants) * spec.seeds
     cols = st.columns(3)
@@ -108,8 +112,27 @@ def _draw(comparison: Comparison, band: str, per_seed: bool) -> None:
     cols[1].metric("Agents training together", agents)
     cols[2].metric("Training time", f"{comparison.wall_s:.1f} s")
     threshold = solve_threshold(spec.env_id)
-    st.plotly_chart(viz.compare_returns_chart(result["variants"], band, per_seed, threshold),
+    variants = result["variants"]
+    st.plotly_chart(viz.compare_returns_chart(variants, band, per_seed, threshold),
                     key="compare.returns")  # fmt: skip
+    iqm_col, profile_col = st.columns(2)
+    iqm_col.plotly_chart(viz.iqm_curve_chart(variants, threshold), key="compare.iqm")
+    iqm_col.caption(
+        "The interquartile mean of the seeds' greedy returns at each evaluation, and its 95 % "
+        "bootstrap interval: how far the IQM could move on other seeds. The chart above "
+        "shows how far the runs themselves spread; this one, how sure their middle is. With "
+        "fewer than 4 seeds nothing is trimmed (the IQM is then the mean), and a seed that "
+        "diverged is not evaluated again, so from then on the IQM counts the others (hover "
+        "a point for how many)."
+    )
+    profile_col.plotly_chart(viz.performance_profile_chart(variants, threshold),
+                             key="compare.profile")  # fmt: skip
+    profile_col.caption(
+        "For each return x, the share of seeds whose last evaluation reached at least x "
+        "(Agarwal et al., 2021). A curve that lies above another reaches every return on "
+        "more seeds; where two curves cross, neither dominates: which looks better depends "
+        "on the return you ask for."
+    )
     if threshold is not None:  # a task without a solve line has no steps to solve
         st.plotly_chart(viz.solve_steps_chart(result["variants"], comparison.steps),
                         key="compare.solve")  # fmt: skip

@@ -2,8 +2,8 @@
 buffer, and the agent's timeline.
 
 ``ddpg_core.instruments`` computes them where the trainer is (the worker process, through
-``LiveRun.apply``, or the page's replica); ``ddpg_core.viz.instruments`` draws them. Each
-function here takes the page's live-trainer key and the replica, so a page calls it from a
+``LiveRun.apply``, or the page's view); ``ddpg_core.viz.instruments`` draws them. Each
+function here takes the page's live-trainer key and the view, so a page calls it from a
 ``Drawing``::
 
     Drawing(look_inside, LOOK_INSIDE_S)  # look_inside(trainer) calls one_update(...)
@@ -25,7 +25,7 @@ from ddpg_core.envs.views import STATE_AXES
 from ddpg_core.instruments.replay import BufferView, buffer_view
 from ddpg_core.instruments.timeline import AgentSnapshot, Timeline
 from ddpg_core.instruments.update import do_one_update, last_update
-from ddpg_core.trainer import Trainer
+from ddpg_core.serve.snapshot import TrainerView
 from ddpg_core.ui.code import source_line
 from ddpg_core.ui.live import live_run
 from ddpg_core.ui.memo import session_memo
@@ -96,7 +96,7 @@ NOTES = {
 
 # --------------------------------------------------------------- one update
 def one_update(
-    key: str, trainer: Trainer, env_id: str, action_value: Callable[[int], float] | None = None
+    key: str, trainer: TrainerView, env_id: str, action_value: Callable[[int], float] | None = None
 ) -> None:
     """ "One update, with its numbers": the last recorded update of the page's run (at a
     pause or a step), a row of its minibatch picked by the learner, each equation with
@@ -155,7 +155,7 @@ def _action(record, i: int, action_value) -> str:
     return vector(a)
 
 
-def _record_caption(record, trainer: Trainer) -> None:
+def _record_caption(record, trainer: TrainerView) -> None:
     config = trainer.config
     if record.extra:
         batch = "a fresh minibatch" if config.replay else "the last transition again (no replay)"
@@ -198,7 +198,7 @@ def _row(key: str, record) -> int:
 
 
 # ---------------------------------------------------------- the replay buffer
-def replay_contents(key: str, trainer: Trainer, env_id: str) -> None:
+def replay_contents(key: str, trainer: TrainerView, env_id: str) -> None:
     """A scatter of the stored states (a uniform sample of at most a few thousand), coloured
     by age or reward, the latest minibatch ringed, and the buffer's counts."""
     st.markdown("##### What the replay buffer holds")
@@ -236,7 +236,7 @@ def _buffer_title(view: BufferView) -> str:
     return f"Stored states s: {shown} of {view.size:,}"
 
 
-def _buffer_caption(view: BufferView, trainer: Trainer) -> str:
+def _buffer_caption(view: BufferView, trainer: TrainerView) -> str:
     share = 100 * view.size / view.capacity
     warm = (
         f"{view.warmup:,} of them from the {trainer.config.learning_starts:,} random warm-up steps"
@@ -257,10 +257,10 @@ def _buffer_caption(view: BufferView, trainer: Trainer) -> str:
 
 
 # ---------------------------------------------------------------- the timeline
-def agent_at(key: str, trainer: Trainer):
+def agent_at(key: str, trainer: TrainerView):
     """The slider "Show the agent at step ..." and what it picks: (agent, snapshot).
 
-    The agent is the replica's own (at "now", snapshot None) or a copy holding the weights
+    The agent is the view's own (at "now", snapshot None) or a copy holding the weights
     of the latest snapshot at or before the slider's step. While training, the slider
     follows "now" unless the learner moved it. (A numeric slider: its value is a step, which
     stays meaningful as the range grows, where a select slider's would be a position.)
@@ -290,7 +290,7 @@ def agent_at(key: str, trainer: Trainer):
     return _past_agent(key, trainer, snap), snap
 
 
-def _timeline_caption(trainer: Trainer) -> str:
+def _timeline_caption(trainer: TrainerView) -> str:
     timeline = trainer.callback(Timeline)
     spacing = "every evaluation" if timeline.every == 1 else f"one evaluation in {timeline.every}"
     return (
@@ -301,8 +301,8 @@ def _timeline_caption(trainer: Trainer) -> str:
     )
 
 
-def _past_agent(key: str, trainer: Trainer, snap: AgentSnapshot):
-    """A copy of the replica's agent (one per run: a new run gets a new copy) with the
+def _past_agent(key: str, trainer: TrainerView, snap: AgentSnapshot):
+    """A copy of the view's agent (one per run: a new run gets a new copy) with the
     snapshot's weights."""
     slot = f"{key}.timeline.agent"
     held = st.session_state.get(slot)
@@ -315,7 +315,7 @@ def _past_agent(key: str, trainer: Trainer, snap: AgentSnapshot):
     return held[1]
 
 
-def greedy_replay(key: str, env_id: str, snap: AgentSnapshot | None, trainer: Trainer) -> None:
+def greedy_replay(key: str, env_id: str, snap: AgentSnapshot | None, trainer: TrainerView) -> None:
     """The greedy episode of the picked snapshot as a GIF; at "now", the newest one's, once
     paused (while training, a new one every evaluation would cost more than it shows)."""
     if snap is None:

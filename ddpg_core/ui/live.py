@@ -1,6 +1,6 @@
 """The live trainer every lesson page reuses: buttons, metrics and the page's charts, redrawn
-while a worker process trains (``worker.py``, ``ddpg_core.serve.pool``). One run per browser
-session and page, in ``st.session_state``.
+while a worker process trains (``ddpg_core.serve.live_run``, ``ddpg_core.serve.pool``). One
+run per browser session and page, in ``st.session_state``.
 
 Usage, on a lesson page::
 
@@ -45,7 +45,7 @@ from ddpg_core.evaluation import solve_threshold
 from ddpg_core.serve import snapshot
 from ddpg_core.serve.live_run import Build, Connected, LiveRun, pages_present
 from ddpg_core.serve.pool import SLICE_S
-from ddpg_core.trainer import Trainer
+from ddpg_core.serve.snapshot import TrainerView
 from ddpg_core.ui.streamlit_private import session_connected, session_id
 from ddpg_core.ui.widgets import label
 
@@ -54,7 +54,7 @@ PAGES_AT_FULL_PACE = 12  # training pages the server redraws at their own pace (
 PACES = (1.0, 1.5, 2.0, 3.0, 4.0, 6.0, 8.0)  # how much slower pages redraw under load
 PANEL_PACE_MAX = 2.0  # the metrics slow down at most this much (a redraw every second)
 
-Render = Callable[[Trainer], None]
+Render = Callable[[TrainerView], None]
 
 
 class Drawing(NamedTuple):
@@ -87,11 +87,11 @@ def live_trainer(
     settings: Mapping[str, Any] | None = None,
     run_every: float = 0.5,
     step_size: int = 200,
-) -> Trainer | None:
-    """Buttons, metrics and ``render(trainer)`` for the page's trainer; returns that trainer.
+) -> TrainerView | None:
+    """Buttons, metrics and ``render(view)`` for the page's trainer; returns the page's view.
 
     ``key`` names the trainer (unique per page). ``build(config)`` makes a Trainer in a
-    worker process (``trainer.recipe``), and a replica here that ``render`` draws.
+    worker process (``trainer.recipe``), and a view here (``TrainerView``) that ``render`` draws.
     ``settings``: anything besides the config whose change needs a new run, by the name a
     learner knows it ({"environment": env_id}). While training, the metrics redraw every
     ``run_every`` seconds (0.5: twice a second) and ``render`` every ``DRAW_S`` seconds, or
@@ -110,7 +110,7 @@ def live_trainer(
     for drawing in [Drawing(render)] if callable(render) else render:
         every = drawing.every_s * pace if ticking else None
         st.fragment(_drawing, run_every=every)(key, drawing.render)
-    return run.trainer
+    return run.view
 
 
 def live_run(key: str) -> LiveRun | None:
@@ -137,10 +137,10 @@ def _sync(key: str, build: Build, config: Any, settings: dict[str, Any]) -> tupl
         label(n) for n in structural_changes(run.config, config)
     ]
     run.settings = settings
-    if not changed and run.trainer is not None:
+    if not changed and run.view is not None:
         run.set_config(config)  # the worker takes pending knobs at the start of its next chunk
         return run, ""
-    had_progress = run.trainer is not None and run.trainer.steps > 0
+    had_progress = run.view is not None and run.view.steps > 0
     run.config = config
     run.rebuild(build)
     return run, _restart_notice(changed) if changed and had_progress else ""
@@ -166,8 +166,8 @@ def tab_connected() -> Connected:
 
 # ------------------------------------------------------------------ buttons
 def _buttons(run: LiveRun, build: Build, step_size: int) -> tuple[Button, ...]:
-    stuck = (run.trainer is None or run.trainer.diverged or not run.alive
-             or run.trainer.steps >= snapshot.MAX_STEPS)  # fmt: skip
+    stuck = (run.view is None or run.view.diverged or not run.alive
+             or run.view.steps >= snapshot.MAX_STEPS)  # fmt: skip
     return (
         Button("Train", "train", "play_arrow",
                "Train continuously, redrawing the charts as it goes (up to "
@@ -258,7 +258,7 @@ def turn_line(run: LiveRun) -> None:
         )
 
 
-def _solved(trainer: Trainer) -> None:
+def _solved(trainer: TrainerView) -> None:
     """When the run first solved its task, and, if the latest evaluation has fallen below
     the threshold again, that it has lost it since."""
     solved, threshold = trainer.solved_eval(), solve_threshold(trainer.env_id)
@@ -280,7 +280,7 @@ def _solved(trainer: Trainer) -> None:
         )
 
 
-def _status(trainer: Trainer | None) -> None:
+def _status(trainer: TrainerView | None) -> None:
     if trainer is None:
         return
     if trainer.diverged:

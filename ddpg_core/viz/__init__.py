@@ -12,7 +12,8 @@ Figures set ``uirevision`` so that a learner's zoom survives the app redrawing t
   Q-network, and Q(s, .) over the actions of one state.
 - ``scenes``: an environment drawn from its physical state, as a figure, a recorded
   episode's animation, or a looping GIF.
-- ``compare``: the Compare lesson's returns over seeds with their spread, steps to solve.
+- ``compare``: the Compare lesson's returns over seeds with their spread, their IQM with its
+  interval, the performance profile, steps to solve.
 - ``instruments``: one update's equations with its numbers, the replay buffer's scatter.
 - ``gridworld``: lesson 3's values on a gridworld with the greedy arrows, the Bellman
   residual per sweep.
@@ -27,7 +28,13 @@ The public builders are importable from here: ``from ddpg_core import viz``, the
 ``viz.returns_chart(history)``.
 """
 
-from ddpg_core.viz.compare import BANDS, compare_returns_chart, solve_steps_chart
+from ddpg_core.viz.compare import (
+    BANDS,
+    compare_returns_chart,
+    iqm_curve_chart,
+    performance_profile_chart,
+    solve_steps_chart,
+)
 from ddpg_core.viz.control import cliff_returns_chart, q_grid
 from ddpg_core.viz.gridworld import residual_chart, value_grid
 from ddpg_core.viz.instruments import buffer_scatter
@@ -77,11 +84,13 @@ __all__ = [
     "episode_gif",
     "epsilon_comparison_chart",
     "heatmap",
+    "iqm_curve_chart",
     "learner_returns_chart",
     "losses_chart",
     "metric_chart",
     "noise_chart",
     "pendulum_trace_chart",
+    "performance_profile_chart",
     "policy_grid",
     "q_grid",
     "q_slice_chart",

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import plotly.graph_objects as go
 
-from ddpg_core.viz.figure import AXES, figure, scatter
+from ddpg_core.viz.figure import AXES, COLORS, figure, scatter
 from ddpg_core.viz.training import solve_line
 
 PALETTE = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e")  # one colour per variant
@@ -86,4 +86,65 @@ def solve_steps_chart(variants: list[dict], steps_run: int) -> go.Figure:
         xaxis=dict(tickmode="array", tickvals=list(range(len(names))), ticktext=names,
                    range=[-0.5, len(names) - 0.5]),
         yaxis=dict(rangemode="tozero"),
+    )  # fmt: skip
+
+
+def iqm_curve_chart(variants: list[dict], threshold: float | None) -> go.Figure:
+    """Each variant's learning curve as the IQM over seeds (``compare.curve_iqm``) with its
+    95 % bootstrap interval: how sure the IQM is, not how far the runs spread."""
+    traces = []
+    for variant, color in zip(variants, PALETTE, strict=False):
+        curve = [p for p in variant["curve_iqm"] if p["low"] is not None]
+        if not curve:
+            continue
+        x, low, high = ([p[k] for p in curve] for k in ("step", "low", "high"))
+        traces.append(scatter(x + x[::-1], high + low[::-1],
+                              f"{variant['name']} (95 % interval)", fill="toself",
+                              line=dict(width=0), fillcolor=_rgba(color, 0.2), hoverinfo="skip",
+                              showlegend=False))  # fmt: skip
+        traces.append(scatter(x, [p["value"] for p in curve], variant["name"], "lines+markers",
+                              line=dict(color=color, width=3),
+                              text=[f"{p['seeds']} seeds" for p in curve]))  # fmt: skip
+    return figure(
+        traces, "Greedy return: IQM over seeds, and its 95 % interval", AXES["steps"], "return",
+        height=340, note=None if traces else "The IQM needs two seeds' evaluations",
+        **(solve_line(threshold) if threshold is not None else {}),
+    )  # fmt: skip
+
+
+def profile_points(returns: list[float]) -> tuple[list[float], list[float]]:
+    """The performance profile of ``returns`` as a step curve: for each return x reached,
+    the share of runs whose return is x or more (x ascending, shares falling to 1/n)."""
+    xs = sorted(returns)
+    n = len(xs)
+    return xs, [(n - i) / n for i in range(n)]
+
+
+def performance_profile_chart(variants: list[dict], threshold: float | None) -> go.Figure:
+    """Each variant's share of seeds whose last greedy return is at least x, for every x
+    (Agarwal et al., 2021's performance profile): a curve to the right is better on more
+    runs, with no average in between."""
+    traces = []
+    for variant, color in zip(variants, PALETTE, strict=False):
+        if not variant["final_returns"]:
+            continue
+        xs, shares = profile_points(variant["final_returns"])
+        traces.append(scatter(xs, shares, variant["name"], "lines+markers", line_shape="vh",
+                              line=dict(color=color, width=3),
+                              marker=dict(color=color, size=8)))  # fmt: skip
+    return figure(
+        traces, "Performance profile: share of seeds whose last return is at least x", "return",
+        "share of seeds", height=340, yaxis=dict(range=[0, 1.05], tickformat=".0%"),
+        note=None if traces else "Press Train: the profile appears at the first evaluation",
+        **(_solve_column(threshold) if threshold is not None else {}),
+    )  # fmt: skip
+
+
+def _solve_column(threshold: float) -> dict:
+    """A dashed vertical line at the solve threshold, labelled (the profile's x is a return)."""
+    return dict(
+        shapes=[dict(type="line", yref="paper", y0=0, y1=1, x0=threshold, x1=threshold,
+                     line=dict(color=COLORS["good"], dash="dash"))],
+        annotations=[dict(text=f"solved ({threshold:g})", yref="paper", y=1, x=threshold,
+                          xanchor="left", yanchor="top", showarrow=False)],
     )  # fmt: skip

@@ -40,6 +40,10 @@ def test_compare_two_variants_over_three_seeds(page, goto, shot):
     wait_idle(page)
     returns = page.locator(".js-plotly-plot").filter(has_text="mean over seeds")
     assert returns.locator("path.js-fill").count() >= 2  # a spread band per variant
+    iqm = page.locator(".js-plotly-plot").filter(has_text="IQM over seeds")
+    assert iqm.locator("path.js-fill").count() >= 2  # an interval per variant (3 seeds)
+    profile = page.locator(".js-plotly-plot").filter(has_text="Performance profile")
+    assert profile.locator("path.js-line").count() >= 2  # a step curve per variant
     assert page.locator('[data-testid="stDataFrame"]').count() == 1
     assert page.get_by_text("online-targets solved", exact=False).count() >= 1
     assert_no_exception(page)
