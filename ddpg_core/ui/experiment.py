@@ -101,8 +101,8 @@ def _new_seeds(exp: Experiment, first: Result) -> None:
     for seeds, result in done:
         _on_seeds(exp, seeds, result, first)
     if len(done) >= NEW_BLOCKS:
-        st.caption(f"That is every block of new seeds this server offers ({NEW_BLOCKS}): each "
-                   "is the same for every learner, so the server trains it once.")  # fmt: skip
+        st.caption(f"That is every block of new seeds this server offers ({NEW_BLOCKS}), the "
+                   "same blocks for every learner.")  # fmt: skip
         return
     seeds = exp.new_seeds(len(done) + 1)
     pressed = st.button(

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import plotly.graph_objects as go
 
-from ddpg_core.viz.figure import AXES, COLORS, figure, scatter
+from ddpg_core.viz.figure import AXES, figure, scatter
 from ddpg_core.viz.training import solve_line
 
 PALETTE = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e")  # one colour per variant
@@ -136,15 +136,5 @@ def performance_profile_chart(variants: list[dict], threshold: float | None) -> 
         traces, "Performance profile: share of seeds whose last return is at least x", "return",
         "share of seeds", height=340, yaxis=dict(range=[0, 1.05], tickformat=".0%"),
         note=None if traces else "Press Train: the profile appears at the first evaluation",
-        **(_solve_column(threshold) if threshold is not None else {}),
-    )  # fmt: skip
-
-
-def _solve_column(threshold: float) -> dict:
-    """A dashed vertical line at the solve threshold, labelled (the profile's x is a return)."""
-    return dict(
-        shapes=[dict(type="line", yref="paper", y0=0, y1=1, x0=threshold, x1=threshold,
-                     line=dict(color=COLORS["good"], dash="dash"))],
-        annotations=[dict(text=f"solved ({threshold:g})", yref="paper", y=1, x=threshold,
-                          xanchor="left", yanchor="top", showarrow=False)],
+        **(solve_line(threshold, vertical=True) if threshold is not None else {}),
     )  # fmt: skip

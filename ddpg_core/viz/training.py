@@ -15,13 +15,17 @@ if TYPE_CHECKING:
     from ddpg_core.trainer import History
 
 
-def solve_line(threshold: float) -> dict:
-    """Layout entries for a dashed horizontal line at the solve threshold, labelled."""
+def solve_line(threshold: float, vertical: bool = False) -> dict:
+    """Layout entries for a dashed line at the solve threshold, labelled: across the chart
+    where its y axis is a return, or up it (``vertical``) where its x axis is."""
+    at, across = ("x", "y") if vertical else ("y", "x")  # the threshold's axis, the other
     return dict(
-        shapes=[dict(type="line", xref="paper", x0=0, x1=1, y0=threshold, y1=threshold,
-                     line=dict(color=COLORS["good"], dash="dash"))],
-        annotations=[dict(text=f"solved ({threshold:g})", xref="paper", x=1, y=threshold,
-                          xanchor="right", yanchor="bottom", showarrow=False)],
+        shapes=[{"type": "line", f"{across}ref": "paper", f"{across}0": 0, f"{across}1": 1,
+                 f"{at}0": threshold, f"{at}1": threshold,
+                 "line": dict(color=COLORS["good"], dash="dash")}],
+        annotations=[{"text": f"solved ({threshold:g})", f"{across}ref": "paper", across: 1,
+                      at: threshold, "xanchor": "left" if vertical else "right",
+                      "yanchor": "top" if vertical else "bottom", "showarrow": False}],
     )  # fmt: skip
 
 
